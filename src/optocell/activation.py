@@ -1,0 +1,443 @@
+"""Photoactivation (PA) stress profiles σ_act(t) [kPa], supplement Section 7, Eqs. 32-34.
+
+Every profile is a frozen dataclass that is callable on an array of times [s] (vectorised) and
+returns the PA stress in kPa. Times are absolute; each profile carries its PA onset ``t0_s``
+(default 0) and is identically zero for ``t < t0_s``. Inside a profile the times of Eqs. 32-34
+are measured from the onset, ``t' = t - t0``:
+
+* :class:`Rectangular` (Eq. 32): ``σ0`` for ``0 ≤ t' ≤ t_act`` (``t_act_s`` is a *duration*).
+* :class:`Exponential` (Eq. 33, as in the supplement's FEniCS listing, lines 156-162):
+  ``σ0 (1 - exp(-t'/τ_act))`` for ``0 ≤ t' ≤ t_act``, then an exponential decay with ``τ_rel``
+  from the value reached at ``t' = t_act``.
+* :class:`DoubleSigmoid` (Eq. 34 with ``t → t - t0``): ``σ0 · S((t'-t_act)/τ_act) ·
+  (1 - S((t'-t_rel)/τ_rel))`` with the logistic ``S``; ``t_act_s`` and ``t_rel_s`` are the
+  centres of the two sigmoids, measured from the onset.
+* :class:`PulseTrain`: several pulses (any profiles, each with its own onset); stresses add.
+* :class:`NoActivation`: σ_act ≡ 0.
+
+Each profile has ``.name``, ``.params()`` (a dict whose keys carry units, e.g. ``sigma0_kPa``,
+``t_act_s``) and ``.sigma_max_kPa``: the true peak of σ_act(t). For the double sigmoid the peak
+is *below* σ0 when the two sigmoids overlap; it is found accurately from the unique root of
+d/dt log σ_act (log σ_act is concave, since log S is concave), cross-checked on a dense grid.
+
+Table 3/4 check (``tests/test_activation.py`` recomputes all 16 columns of the paper from the
+printed, rounded parameters). The peaks of Eq. 34 round to the printed σ_max except for:
+
+=====================  ================  ==============
+column                 σ_max from Eq.34  printed σ_max
+=====================  ================  ==============
+Table 4 Disc 150 ms    1.84 kPa          1.9 kPa
+Table 4 Disc 200 ms    1.75 kPa          1.8 kPa
+Table 4 Hazard 10 ms   0.50 kPa          0.3 kPa
+Table 4 Hazard 20 ms   0.61 kPa          0.5 kPa
+Table 4 Hazard 50 ms   0.79 kPa          0.7 kPa
+=====================  ================  ==============
+
+The two disc columns are within the rounding of the printed parameters (σ0 is itself given to
+one decimal); the three hazard columns are not explained by rounding (e.g. Hazard 10 ms would
+need σ0 ≈ 0.54 kPa for σ_max = 0.3). The formula is *not* adjusted to match the table.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, fields, replace
+from functools import cached_property
+from typing import Any, ClassVar, Mapping
+
+import numpy as np
+
+from .errors import InputError
+
+log = logging.getLogger(__name__)
+
+__all__ = [
+    "Rectangular",
+    "Exponential",
+    "DoubleSigmoid",
+    "PulseTrain",
+    "NoActivation",
+    "make_profile",
+    "profile_from_dict",
+    "PROFILE_NAMES",
+    "PROFILE_CLASSES",
+]
+
+
+# --------------------------------------------------------------------------- validation
+def _finite(value, field: str) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{field}: expected a finite number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise InputError(f"{field}: must be a finite number, got {value!r}")
+    return v
+
+
+def _nonneg(value, field: str, unit: str) -> float:
+    v = _finite(value, field)
+    if v < 0:
+        raise InputError(f"{field}: must be a finite number ≥ 0 {unit}, got {value!r}")
+    return v
+
+
+def _positive(value, field: str, unit: str) -> float:
+    v = _finite(value, field)
+    if not v > 0:
+        raise InputError(f"{field}: must be a finite number > 0 {unit}, got {value!r}")
+    return v
+
+
+def _set(obj, name: str, value: float) -> None:
+    object.__setattr__(obj, name, value)
+
+
+def _as_times(t_s) -> tuple[np.ndarray, bool]:
+    t = np.asarray(t_s, dtype=float)
+    return t, t.ndim == 0
+
+
+def _ret(values: np.ndarray, scalar: bool):
+    return float(values) if scalar else values
+
+
+def _expit(x: np.ndarray) -> np.ndarray:
+    from scipy.special import expit
+
+    return expit(x)
+
+
+class _Profile:
+    """Shared behaviour of all profiles (mixin; subclasses are frozen dataclasses)."""
+
+    name: ClassVar[str] = ""
+
+    def params(self) -> dict:
+        """Parameters as a dict; keys carry their units (``sigma0_kPa``, ``t_act_s``, ...)."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    def to_dict(self) -> dict:
+        """``{"name": ..., **params()}``; inverse of :func:`profile_from_dict`."""
+        return {"name": self.name, **self.params()}
+
+    def with_onset(self, t0_s: float):
+        """The same profile with PA onset moved to ``t0_s``."""
+        return replace(self, t0_s=t0_s)
+
+    def time_span_s(self) -> tuple[float, float]:  # pragma: no cover - overridden
+        """(start, end) [s] outside of which σ_act is (numerically) zero."""
+        raise NotImplementedError
+
+
+# --------------------------------------------------------------------------- profiles
+@dataclass(frozen=True)
+class Rectangular(_Profile):
+    """Eq. 32: σ0 for ``t0 ≤ t ≤ t0 + t_act`` (``t_act_s`` a duration), 0 elsewhere."""
+
+    sigma0_kPa: float
+    t_act_s: float
+    t0_s: float = 0.0
+    name: ClassVar[str] = "rectangular"
+
+    def __post_init__(self):
+        _set(self, "sigma0_kPa", _nonneg(self.sigma0_kPa, "sigma0_kPa", "kPa"))
+        _set(self, "t_act_s", _positive(self.t_act_s, "t_act_s", "s (duration of the rectangular pulse)"))
+        _set(self, "t0_s", _finite(self.t0_s, "t0_s"))
+
+    def __call__(self, t_s):
+        t, scalar = _as_times(t_s)
+        tp = t - self.t0_s
+        out = np.where((tp >= 0.0) & (tp <= self.t_act_s), self.sigma0_kPa, 0.0)
+        return _ret(out, scalar)
+
+    @property
+    def sigma_max_kPa(self) -> float:
+        return self.sigma0_kPa
+
+    def peak_time_s(self) -> float:
+        return self.t0_s
+
+    def time_span_s(self) -> tuple[float, float]:
+        return self.t0_s, self.t0_s + self.t_act_s
+
+
+@dataclass(frozen=True)
+class Exponential(_Profile):
+    """Eq. 33 / listing lines 156-162: saturating rise with τ_act for ``t_act_s`` seconds after
+    the onset, then exponential relaxation with τ_rel from the value reached."""
+
+    sigma0_kPa: float
+    t_act_s: float
+    tau_act_s: float
+    tau_rel_s: float
+    t0_s: float = 0.0
+    name: ClassVar[str] = "exponential"
+
+    def __post_init__(self):
+        _set(self, "sigma0_kPa", _nonneg(self.sigma0_kPa, "sigma0_kPa", "kPa"))
+        _set(self, "t_act_s", _positive(self.t_act_s, "t_act_s", "s (duration of the activation phase)"))
+        _set(self, "tau_act_s", _positive(self.tau_act_s, "tau_act_s", "s"))
+        _set(self, "tau_rel_s", _positive(self.tau_rel_s, "tau_rel_s", "s"))
+        _set(self, "t0_s", _finite(self.t0_s, "t0_s"))
+
+    def __call__(self, t_s):
+        t, scalar = _as_times(t_s)
+        tp = t - self.t0_s
+        rising = -np.expm1(-np.clip(tp, 0.0, None) / self.tau_act_s)
+        decay = np.exp(-np.clip(tp - self.t_act_s, 0.0, None) / self.tau_rel_s)
+        reached = -math.expm1(-self.t_act_s / self.tau_act_s)
+        out = np.where(tp < 0.0, 0.0, np.where(tp <= self.t_act_s, rising, reached * decay)) * self.sigma0_kPa
+        return _ret(out, scalar)
+
+    @property
+    def sigma_max_kPa(self) -> float:
+        return self.sigma0_kPa * -math.expm1(-self.t_act_s / self.tau_act_s)
+
+    def peak_time_s(self) -> float:
+        return self.t0_s + self.t_act_s
+
+    def time_span_s(self) -> tuple[float, float]:
+        return self.t0_s, self.t0_s + self.t_act_s + 40.0 * self.tau_rel_s
+
+
+@dataclass(frozen=True)
+class DoubleSigmoid(_Profile):
+    """Eq. 34 with ``t → t - t0``; zero before the onset ``t0_s``.
+
+    ``t_act_s`` and ``t_rel_s`` are the centres (from the onset) of the rising and the falling
+    sigmoid, ``tau_act_s`` and ``tau_rel_s`` their widths.
+    """
+
+    sigma0_kPa: float
+    t_act_s: float
+    t_rel_s: float
+    tau_act_s: float
+    tau_rel_s: float
+    t0_s: float = 0.0
+    name: ClassVar[str] = "double-sigmoid"
+
+    def __post_init__(self):
+        _set(self, "sigma0_kPa", _nonneg(self.sigma0_kPa, "sigma0_kPa", "kPa"))
+        _set(self, "t_act_s", _nonneg(self.t_act_s, "t_act_s", "s (centre of the activating sigmoid, from the onset)"))
+        _set(self, "t_rel_s", _finite(self.t_rel_s, "t_rel_s"))
+        if not self.t_rel_s > self.t_act_s:
+            raise InputError(f"t_rel_s: must be > t_act_s = {self.t_act_s:g} s (centre of the relaxing sigmoid), got {self.t_rel_s:g}")
+        _set(self, "tau_act_s", _positive(self.tau_act_s, "tau_act_s", "s"))
+        _set(self, "tau_rel_s", _positive(self.tau_rel_s, "tau_rel_s", "s"))
+        _set(self, "t0_s", _finite(self.t0_s, "t0_s"))
+
+    def _shape(self, tp: np.ndarray) -> np.ndarray:
+        """Eq. 34 / σ0 at onset-relative times (no cut at t' < 0)."""
+        return _expit((tp - self.t_act_s) / self.tau_act_s) * _expit(-(tp - self.t_rel_s) / self.tau_rel_s)
+
+    def __call__(self, t_s):
+        t, scalar = _as_times(t_s)
+        tp = t - self.t0_s
+        out = np.where(tp < 0.0, 0.0, self.sigma0_kPa * self._shape(tp))
+        return _ret(out, scalar)
+
+    @cached_property
+    def _peak_tp(self) -> float:
+        """Onset-relative time of the peak (t' ≥ 0).
+
+        d/dt' log σ = (1 - S_a)/τ_act - S_r/τ_rel decreases strictly from 1/τ_act to -1/τ_rel,
+        so it has exactly one root; the peak is there, or at t' = 0 if the root is negative.
+        """
+        from scipy.optimize import brentq
+
+        ta, tr, wa, wr = self.t_act_s, self.t_rel_s, self.tau_act_s, self.tau_rel_s
+
+        def dlog(tp: float) -> float:
+            return float(_expit(-(tp - ta) / wa)) / wa - float(_expit((tp - tr) / wr)) / wr
+
+        lo, hi = ta - 50.0 * wa, tr + 50.0 * wr
+        while dlog(lo) <= 0.0:
+            lo -= 50.0 * wa
+        while dlog(hi) >= 0.0:
+            hi += 50.0 * wr
+        root = brentq(dlog, lo, hi, xtol=1e-12, rtol=1e-14, maxiter=500)
+        root = max(root, 0.0)
+        # cross-check on a dense grid (guards against any surprise in the analysis above)
+        grid = np.linspace(0.0, tr + 20.0 * wr, 20001)
+        g = self._shape(grid)
+        if float(g.max()) > float(self._shape(np.array([root]))[0]) * (1.0 + 1e-9):  # pragma: no cover
+            log.warning("double sigmoid: root-based peak below grid peak; using bounded refinement")
+            from scipy.optimize import minimize_scalar
+
+            i = int(g.argmax())
+            a, b = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
+            res = minimize_scalar(lambda x: -float(self._shape(np.array([x]))[0]), bounds=(a, b), method="bounded",
+                                  options={"xatol": 1e-10})
+            root = float(res.x)
+        return float(root)
+
+    @property
+    def sigma_max_kPa(self) -> float:
+        return float(self.sigma0_kPa * self._shape(np.array([self._peak_tp]))[0])
+
+    def peak_time_s(self) -> float:
+        return self.t0_s + self._peak_tp
+
+    def time_span_s(self) -> tuple[float, float]:
+        return self.t0_s, self.t0_s + self.t_rel_s + 40.0 * self.tau_rel_s
+
+
+@dataclass(frozen=True)
+class NoActivation(_Profile):
+    """σ_act ≡ 0 (baseline only)."""
+
+    name: ClassVar[str] = "none"
+
+    def __call__(self, t_s):
+        t, scalar = _as_times(t_s)
+        return _ret(np.zeros_like(t), scalar)
+
+    @property
+    def sigma_max_kPa(self) -> float:
+        return 0.0
+
+    def with_onset(self, t0_s: float):
+        return self
+
+    def peak_time_s(self) -> float:
+        return 0.0
+
+    def time_span_s(self) -> tuple[float, float]:
+        return 0.0, 0.0
+
+
+@dataclass(frozen=True)
+class PulseTrain(_Profile):
+    """Several PA pulses in one protocol; their stresses add. Each pulse is any profile with
+    its own onset ``t0_s``."""
+
+    pulses: tuple
+    name: ClassVar[str] = "pulse-train"
+
+    def __post_init__(self):
+        pulses = self.pulses
+        if isinstance(pulses, Mapping) or not hasattr(pulses, "__iter__"):
+            raise InputError("pulses: expected a sequence of activation profiles")
+        pulses = tuple(pulses)
+        for i, p in enumerate(pulses):
+            if not isinstance(p, _Profile):
+                raise InputError(f"pulses[{i}]: expected an activation profile, got {type(p).__name__}")
+        _set(self, "pulses", pulses)
+
+    def __call__(self, t_s):
+        t, scalar = _as_times(t_s)
+        out = np.zeros_like(t)
+        for p in self.pulses:
+            out = out + np.asarray(p(t), dtype=float)
+        return _ret(out, scalar)
+
+    def params(self) -> dict:
+        return {"pulses": [p.to_dict() for p in self.pulses]}
+
+    def with_onset(self, t0_s: float):
+        """Shift the whole train so that its first pulse starts at ``t0_s``."""
+        if not self.pulses:
+            return self
+        shift = float(t0_s) - self.time_span_s()[0]
+        return PulseTrain(tuple(p.with_onset(p.time_span_s()[0] + shift) if not isinstance(p, NoActivation) else p
+                                for p in self.pulses))
+
+    def time_span_s(self) -> tuple[float, float]:
+        spans = [p.time_span_s() for p in self.pulses if not isinstance(p, NoActivation)]
+        if not spans:
+            return 0.0, 0.0
+        return min(s[0] for s in spans), max(s[1] for s in spans)
+
+    @cached_property
+    def _peak(self) -> tuple[float, float]:
+        active = [p for p in self.pulses if not isinstance(p, NoActivation)]
+        if not active:
+            return 0.0, 0.0
+        start, end = self.time_span_s()
+        # candidate times: dense grid, every pulse's edges and own peak (± a hair for jumps)
+        cands = [np.linspace(start, end, 40001)]
+        for p in active:
+            a, b = p.time_span_s()
+            pk = p.peak_time_s()
+            cands.append(np.array([a, b, pk, np.nextafter(a, np.inf), np.nextafter(b, -np.inf)]))
+        grid = np.unique(np.concatenate(cands))
+        vals = np.asarray(self(grid))
+        i = int(vals.argmax())
+        best_t, best_v = float(grid[i]), float(vals[i])
+        from scipy.optimize import minimize_scalar
+
+        lo, hi = float(grid[max(i - 1, 0)]), float(grid[min(i + 1, grid.size - 1)])
+        if hi > lo:
+            res = minimize_scalar(lambda x: -float(self(x)), bounds=(lo, hi), method="bounded", options={"xatol": 1e-9})
+            if -res.fun > best_v:
+                best_t, best_v = float(res.x), float(-res.fun)
+        return best_t, best_v
+
+    @property
+    def sigma_max_kPa(self) -> float:
+        return self._peak[1]
+
+    def peak_time_s(self) -> float:
+        return self._peak[0]
+
+
+# --------------------------------------------------------------------------- factory
+PROFILE_CLASSES: dict[str, type] = {
+    Rectangular.name: Rectangular,
+    Exponential.name: Exponential,
+    DoubleSigmoid.name: DoubleSigmoid,
+}
+#: the three single-pulse shapes of Section 7 / Fig. 4, in the paper's order
+PROFILE_NAMES: tuple[str, ...] = tuple(PROFILE_CLASSES)
+
+
+def param_names(name: str) -> tuple[str, ...]:
+    """Free parameters (without ``t0_s``) of the profile ``name``, in constructor order."""
+    cls = _lookup(name)
+    return tuple(f.name for f in fields(cls) if f.name != "t0_s")
+
+
+def _lookup(name: str) -> type:
+    key = str(name).strip().lower().replace("_", "-")
+    if key in ("double-sigmoid", "doublesigmoid", "sigmoid"):
+        key = "double-sigmoid"
+    if key in ("none", "no-activation"):
+        return NoActivation
+    try:
+        return PROFILE_CLASSES[key]
+    except KeyError:
+        raise InputError(f"profile: unknown PA profile {name!r}; choose one of {', '.join(PROFILE_NAMES)}, none") from None
+
+
+def make_profile(name: str, **params: Any):
+    """Build a profile by name (``rectangular``, ``exponential``, ``double-sigmoid``; also
+    ``none``) from unit-carrying keyword parameters, e.g.
+    ``make_profile("double-sigmoid", sigma0_kPa=1.8, t_act_s=79, t_rel_s=416, tau_act_s=33, tau_rel_s=60)``.
+    """
+    cls = _lookup(name)
+    allowed = [f.name for f in fields(cls)]
+    unknown = [k for k in params if k not in allowed]
+    if unknown:
+        raise InputError(f"{unknown[0]}: not a parameter of the {cls.name} profile; allowed: {', '.join(allowed) or '(none)'}")
+    missing = [f.name for f in fields(cls) if f.name not in params and f.name != "t0_s"]
+    if missing:
+        raise InputError(f"{missing[0]}: required by the {cls.name} profile ({', '.join(allowed)})")
+    return cls(**params)
+
+
+def profile_from_dict(d: Mapping) -> _Profile:
+    """Inverse of ``profile.to_dict()`` (also handles ``pulse-train`` with nested pulses)."""
+    if not isinstance(d, Mapping) or "name" not in d:
+        raise InputError("profile: expected a mapping with a 'name' key")
+    d = dict(d)
+    name = d.pop("name")
+    if str(name) == PulseTrain.name:
+        pulses = d.pop("pulses", None)
+        if pulses is None:
+            raise InputError("pulses: required by the pulse-train profile")
+        if d:
+            raise InputError(f"{next(iter(d))}: not a parameter of the pulse-train profile; allowed: pulses")
+        return PulseTrain(tuple(profile_from_dict(p) for p in pulses))
+    return make_profile(name, **d)
