@@ -1,0 +1,1 @@
+"""optocell.analysis"""

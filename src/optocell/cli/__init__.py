@@ -1,0 +1,81 @@
+"""Command-line interface: ``optocell <subcommand> ...``.
+
+Each subcommand lives in its own module exposing ``register(subparsers)``; the handler it
+sets (``func``) parses nothing itself, calls the library, and prints. Exit codes: 0 success,
+1 bad input or configuration (:class:`optocell.InputError`, one line, no traceback),
+2 runtime error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import sys
+
+from ..errors import InputError
+
+#: subcommand modules, in the order ``--help`` lists them
+SUBCOMMANDS = [
+    "demo",
+    "analytic",
+    "static",
+    "simulate",
+    "config",
+    "fit",
+    "analyze",
+    "batch",
+    "sweep",
+]
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports bad options as one line with exit status 1."""
+
+    def error(self, message):  # noqa: D401
+        self.exit(1, f"optocell: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from .. import __version__
+
+    parser = _Parser(prog="optocell", description="Active contractile layer on an elastic foundation (Andersen et al. 2023).")
+    parser.add_argument("--version", action="version", version=f"optocell {__version__}")
+    parser.add_argument("-v", "--verbose", action="count", default=0, help="log more (-v info, -vv debug)")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name in SUBCOMMANDS:
+        try:
+            mod = importlib.import_module(f".{name}", __name__)
+        except ModuleNotFoundError as exc:  # a subcommand module not present in this build
+            if exc.name == f"{__name__}.{name}":
+                continue
+            raise
+        mod.register(sub)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    level = logging.WARNING - 10 * min(args.verbose, 2)
+    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 1
+    try:
+        return int(args.func(args) or 0)
+    except InputError as exc:
+        print(f"optocell {args.command}: error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("optocell: interrupted", file=sys.stderr)
+        return 2
+    except Exception as exc:  # runtime error: keep the traceback available with -v
+        if args.verbose:
+            raise
+        print(f"optocell {args.command}: runtime error: {type(exc).__name__}: {exc} (rerun with -v for the traceback)", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

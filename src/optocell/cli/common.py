@@ -1,0 +1,53 @@
+"""Helpers shared by the subcommand modules (argument types, JSON printing, output folders)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from ..errors import InputError
+
+
+def positive_float(name: str):
+    """argparse type: a finite float > 0, else a one-line error naming the option."""
+
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} expects a number > 0, got {text!r}") from None
+        if not (v > 0 and v < float("inf")):
+            raise argparse.ArgumentTypeError(f"{name} must be > 0, got {text!r}")
+        return v
+
+    return parse
+
+
+def finite_float(name: str):
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} expects a number, got {text!r}") from None
+        if v != v or abs(v) == float("inf"):
+            raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
+        return v
+
+    return parse
+
+
+def print_json(obj) -> None:
+    from ..io.atomic import _json_default
+
+    json.dump(obj, sys.stdout, indent=2, default=_json_default)
+    sys.stdout.write("\n")
+
+
+def print_table(rows: dict) -> None:
+    """Print ``{label: value}`` as an aligned two-column table."""
+    width = max((len(k) for k in rows), default=0)
+    for k, v in rows.items():
+        if isinstance(v, float):
+            v = f"{v:.6g}"
+        print(f"{k:<{width}}  {v}")

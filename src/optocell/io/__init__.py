@@ -1,0 +1,1 @@
+"""Input/output at the edges: atomic writes, TOML configs, result tables, field files."""

@@ -1,0 +1,276 @@
+"""gmsh → triangle mesh with tagged regions, conforming to every interface.
+
+The cell outline is fragmented (OpenCASCADE boolean fragments) with every adhesive shape,
+every motor-region boundary and the photoactivation region, so no triangle straddles an
+interface. Each triangle is then classified by its centroid with the pattern's exact
+predicates (Eq. 28 for the hazard), which gives per-element tags:
+
+* ``adhesive`` — Y ≠ 0 on this triangle;
+* ``motor_region`` — index into ``pattern.motor_regions``;
+* ``pa`` — inside the photoactivation region (all True when PA is global).
+
+The same tags are written as gmsh physical groups (``adhesive``, ``non_adhesive``, one per
+motor region, ``pa``) and as XDMF cell data. Meshes are cached by their inputs, in-process and
+on disk (``$OPTOCELL_CACHE_DIR``, default ``~/.cache/optocell``; set it to ``off`` to disable).
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import logging
+import math
+import os
+import threading
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional, Union
+
+import numpy as np
+
+from .errors import InputError, require_positive
+from .patterns import AnnularSector, Circle, Pattern, Polygon, Segment
+
+log = logging.getLogger(__name__)
+
+#: default target element size [µm]; gives U_s within ~1e-4 of the analytic disc for l_p ≥ 2.5 µm
+DEFAULT_MESH_SIZE_UM = 1.0
+_MESHER_VERSION = "1"
+_gmsh_lock = threading.Lock()
+
+
+@dataclass(frozen=True)
+class HalfPlane:
+    """Photoactivation half-plane {x : n·x ≤ offset}, n = (cos θ, sin θ)."""
+
+    angle_deg: float
+    offset_um: float = 0.0
+
+    def contains(self, xy: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+        t = math.radians(self.angle_deg)
+        return math.cos(t) * xy[0] + math.sin(t) * xy[1] <= self.offset_um + tol
+
+
+PARegion = Union[Circle, Polygon, HalfPlane]
+
+
+@dataclass(frozen=True, eq=False)
+class Mesh:
+    """Linear triangle mesh (P2 elements are built on it) with per-triangle region tags."""
+
+    points: np.ndarray  # (N, 2) µm
+    triangles: np.ndarray  # (M, 3) vertex indices, counter-clockwise
+    adhesive: np.ndarray  # (M,) bool
+    motor_region: np.ndarray  # (M,) int
+    pa: np.ndarray  # (M,) bool
+    region_names: tuple
+    mesh_size_um: float
+    key: str
+
+    @property
+    def n_triangles(self) -> int:
+        return len(self.triangles)
+
+    @property
+    def areas(self) -> np.ndarray:
+        p = self.points[self.triangles]
+        return 0.5 * np.abs(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]))
+
+    @property
+    def cell_area_um2(self) -> float:
+        return float(self.areas.sum())
+
+    @property
+    def adhesive_area_um2(self) -> float:
+        return float(self.areas[self.adhesive].sum())
+
+    @functools.cached_property
+    def skfem(self):
+        from skfem import MeshTri
+
+        return MeshTri(np.ascontiguousarray(self.points.T), np.ascontiguousarray(self.triangles.T))
+
+
+# --------------------------------------------------------------------------------------
+
+
+def _cache_dir() -> Optional[Path]:
+    d = os.environ.get("OPTOCELL_CACHE_DIR", "")
+    if d.lower() in ("off", "0", "none", "false"):
+        return None
+    return Path(d) if d else Path.home() / ".cache" / "optocell"
+
+
+def _pa_key(pa: Optional[PARegion]) -> str:
+    return "none" if pa is None else repr(pa)
+
+
+@functools.lru_cache(maxsize=32)
+def _build_cached(pattern: Pattern, h: float, pa_region: Optional[PARegion]) -> Mesh:
+    import gmsh
+
+    key = hashlib.sha256(
+        f"{_MESHER_VERSION}|{gmsh.__version__}|{pattern.key()}|{h!r}|{_pa_key(pa_region)}".encode()
+    ).hexdigest()[:20]
+    cdir = _cache_dir()
+    if cdir is not None:
+        f = cdir / f"mesh-{key}.npz"
+        if f.exists():
+            try:
+                with np.load(f) as z:
+                    points, triangles = z["points"], z["triangles"]
+                log.debug("mesh cache hit %s", f)
+                return _tag(pattern, points, triangles, pa_region, h, key)
+            except Exception:  # a corrupt cache file is rebuilt
+                log.warning("ignoring unreadable mesh cache %s", f)
+    points, triangles = _gmsh_triangulate(pattern, h, pa_region)
+    if cdir is not None:
+        try:
+            cdir.mkdir(parents=True, exist_ok=True)
+            tmp = cdir / f".mesh-{key}.{os.getpid()}.tmp.npz"
+            np.savez(tmp, points=points, triangles=triangles)
+            os.replace(tmp, cdir / f"mesh-{key}.npz")
+        except OSError as exc:
+            log.info("mesh cache not written: %s", exc)
+    return _tag(pattern, points, triangles, pa_region, h, key)
+
+
+def build_mesh(pattern: Pattern, mesh_size_um: Optional[float] = None, pa_region: Optional[PARegion] = None) -> Mesh:
+    """Mesh ``pattern`` with target element size ``mesh_size_um`` (default 1 µm).
+
+    ``pa_region`` (a :class:`Circle`, :class:`Polygon` or :class:`HalfPlane` in µm) is embedded
+    as well, for local photoactivation.
+    """
+    h = DEFAULT_MESH_SIZE_UM if mesh_size_um is None else require_positive(mesh_size_um, "mesh_size", "µm")
+    R = math.sqrt(pattern.cell_area_um2 / math.pi)
+    if h > R / 2:
+        raise InputError(f"mesh_size: must be at most {R / 2:.3g} µm (half the cell radius) for this pattern, got {h:g}")
+    if h < R / 2000:
+        raise InputError(f"mesh_size: must be at least {R / 2000:.3g} µm (more than ~10^7 elements otherwise), got {h:g}")
+    return _build_cached(pattern, float(h), pa_region)
+
+
+def _tag(pattern: Pattern, points, triangles, pa_region, h, key) -> Mesh:
+    c = points[triangles].mean(axis=1).T  # (2, M) centroids
+    adhesive = pattern.is_adhesive(c)
+    if not np.any(adhesive):
+        raise InputError("pattern: the adhesive region is empty (no triangle has Y > 0); the cell would float freely")
+    motor = pattern.motor_region(c)
+    pa = np.ones(len(triangles), dtype=bool) if pa_region is None else pa_region.contains(c)
+    if pa_region is not None and not np.any(pa):
+        raise InputError("pa_region: does not overlap the cell")
+    return Mesh(points, triangles, adhesive, motor, pa, tuple(pattern.motor_regions), h, key)
+
+
+def _gmsh_triangulate(pattern: Pattern, h: float, pa_region) -> tuple[np.ndarray, np.ndarray]:
+    import gmsh
+
+    with _gmsh_lock:
+        initialized = gmsh.isInitialized()
+        if not initialized:
+            try:
+                gmsh.initialize(interruptible=False)
+            except TypeError:  # older gmsh
+                gmsh.initialize()
+        try:
+            gmsh.option.setNumber("General.Terminal", 0)
+            gmsh.option.setNumber("General.Verbosity", 1)
+            gmsh.model.add(f"optocell-{pattern.name}")
+            occ = gmsh.model.occ
+            outline = _add_shape(occ, pattern.outline)
+            tools = []
+            if pattern.kind != "disc":
+                tools += [(2, _add_shape(occ, s)) for s in pattern.adhesive_shapes]
+            for seg in pattern.cut_lines:
+                tools.append((1, _add_segment(occ, seg)))
+            if pa_region is not None:
+                tools += _add_pa(occ, pa_region, pattern)
+            if tools:
+                occ.fragment([(2, outline)], tools)
+            occ.synchronize()
+            gmsh.option.setNumber("Mesh.MeshSizeMax", h)
+            gmsh.option.setNumber("Mesh.MeshSizeMin", 0.25 * h)
+            gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
+            gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 1)
+            gmsh.option.setNumber("Mesh.Algorithm", 6)  # Frontal-Delaunay
+            gmsh.option.setNumber("Mesh.RandomSeed", 1)
+            gmsh.model.mesh.generate(2)
+            node_tags, coords, _ = gmsh.model.mesh.getNodes()
+            coords = coords.reshape(-1, 3)[:, :2]
+            etypes, _, enodes = gmsh.model.mesh.getElements(2)
+            tris = []
+            for et, en in zip(etypes, enodes):
+                if et == 2:  # 3-node triangle
+                    tris.append(np.asarray(en, dtype=np.int64).reshape(-1, 3))
+            tri_tags = np.concatenate(tris)
+        finally:
+            gmsh.model.remove()
+            if not initialized:
+                gmsh.finalize()
+    # map gmsh node tags → compact indices, drop nodes not used by triangles (dangling lines)
+    order = np.argsort(node_tags)
+    sorted_tags = node_tags[order]
+    idx = order[np.searchsorted(sorted_tags, tri_tags)]
+    used, tri = np.unique(idx, return_inverse=True)
+    tri = tri.reshape(-1, 3)
+    pts = coords[used]
+    # keep only triangles inside the cell outline (pieces of user polygons sticking out)
+    c = pts[tri].mean(axis=1).T
+    keep = pattern.in_cell(c)
+    tri = tri[keep]
+    used2, tri = np.unique(tri, return_inverse=True)
+    tri = tri.reshape(-1, 3)
+    pts = pts[used2]
+    # counter-clockwise orientation
+    p = pts[tri]
+    sgn = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    tri[sgn < 0] = tri[sgn < 0][:, [0, 2, 1]]
+    log.info("meshed %s: %d vertices, %d triangles (h = %g µm)", pattern.name, len(pts), len(tri), h)
+    return np.ascontiguousarray(pts), np.ascontiguousarray(tri)
+
+
+def _add_shape(occ, s) -> int:
+    if isinstance(s, Circle):
+        return occ.addDisk(s.cx, s.cy, 0.0, s.r, s.r)
+    if isinstance(s, Polygon):
+        pts = [occ.addPoint(x, y, 0.0) for x, y in s.points]
+        lines = [occ.addLine(pts[i], pts[(i + 1) % len(pts)]) for i in range(len(pts))]
+        return occ.addPlaneSurface([occ.addCurveLoop(lines)])
+    if isinstance(s, AnnularSector):
+        c = occ.addPoint(0.0, 0.0, 0.0)
+        a0, a1 = s.phi_center - s.half_width, s.phi_center + s.half_width
+
+        def P(r, a):
+            return occ.addPoint(r * math.cos(a), r * math.sin(a), 0.0)
+
+        p1, p2, p3, p4 = P(s.r_in, a0), P(s.r_out, a0), P(s.r_out, a1), P(s.r_in, a1)
+        curves = [occ.addLine(p1, p2), occ.addCircleArc(p2, c, p3), occ.addLine(p3, p4), occ.addCircleArc(p4, c, p1)]
+        return occ.addPlaneSurface([occ.addCurveLoop(curves)])
+    raise TypeError(f"cannot mesh shape {type(s).__name__}")
+
+
+def _add_segment(occ, seg: Segment) -> int:
+    return occ.addLine(occ.addPoint(seg.x0, seg.y0, 0.0), occ.addPoint(seg.x1, seg.y1, 0.0))
+
+
+def _add_pa(occ, pa, pattern: Pattern):
+    if isinstance(pa, HalfPlane):
+        # embed the boundary line n·x = offset, clipped generously to the cell's extent
+        t = math.radians(pa.angle_deg)
+        n = np.array([math.cos(t), math.sin(t)])
+        d = np.array([-n[1], n[0]])
+        L = 4.0 * math.sqrt(pattern.cell_area_um2 / math.pi) + 4.0 * abs(pa.offset_um)
+        p0 = pa.offset_um * n - L * d
+        p1 = pa.offset_um * n + L * d
+        return [(1, _add_segment(occ, Segment(p0[0], p0[1], p1[0], p1[1])))]
+    return [(2, _add_shape(occ, pa))]
+
+
+def export_npz(mesh: Mesh, path) -> None:
+    """Write points/triangles/tags to ``.npz`` (the format of benchmarks/fenics_reference.py)."""
+    from .io.atomic import atomic_path
+
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, points=mesh.points, triangles=mesh.triangles, adhesive=mesh.adhesive,
+                     motor_region=mesh.motor_region, pa=mesh.pa)

@@ -1,0 +1,68 @@
+"""Observables of a displacement field: strain energy (Eq. 9), traction, forces, stress.
+
+All functions take the assembled :class:`~optocell.operators.Operators`, the foundation
+parameters and a nodal displacement vector u [µm] (or a block of them, one per column).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .params import FJ_PER_PJ
+
+
+def strain_energy_pJ(ops, energy_coeff: float, u: np.ndarray) -> np.ndarray:
+    """U_s = ½ ∫_adh (Y²/Y_s) |u|² dA [pJ] (Eq. 9); ``u`` (n,) or (n, k)."""
+    Mu = ops.M_adh @ u
+    return 0.5 * energy_coeff * np.einsum("i...,i...->...", u, Mu) / FJ_PER_PJ
+
+
+def total_force_nN(ops, Y: float, u: np.ndarray) -> np.ndarray:
+    """F_tot = ∫_adh |T| dA with T = Y u [nN]; ``u`` (n,) or (n, k)."""
+    P, w = ops.adhesive_quadrature
+    vals = P @ u  # (2*nq_total, ...) stacked x then y
+    n = len(w)
+    mag = np.sqrt(vals[:n] ** 2 + vals[n:] ** 2)
+    return Y * np.einsum("q,q...->...", w, mag)
+
+
+def nodal_displacement(ops, u: np.ndarray) -> np.ndarray:
+    """Displacement at the mesh vertices, shape (N_vertices, 2) [µm]."""
+    basis = ops.basis
+    nv = ops.mesh.points.shape[0]
+    # P2 vector DOF layout in scikit-fem: vertex DOFs come first, interleaved (x, y) per vertex
+    nodal = basis.nodal_dofs  # (2, N_vertices)
+    return np.stack([u[nodal[0]], u[nodal[1]]], axis=1)[:nv]
+
+
+def traction_kPa(ops, Y: float, u: np.ndarray) -> np.ndarray:
+    """Traction T = Y u at the vertices [kPa], zero off the adhesive region, shape (N, 2)."""
+    U = nodal_displacement(ops, u)
+    adh_vertices = np.zeros(ops.mesh.points.shape[0], dtype=bool)
+    adh_vertices[ops.mesh.triangles[ops.mesh.adhesive].ravel()] = True
+    return Y * U * adh_vertices[:, None]
+
+
+def stress_per_element(ops, lam: float, mu: float, u: np.ndarray, tension_nN_per_um, w_hist=None) -> np.ndarray:
+    """Element-mean total 2D stress σ = C ε(u) + T N [nN/µm], shape (M, 2, 2).
+
+    ``tension_nN_per_um`` is the motor tension, a scalar or per-element array. For the Maxwell
+    fluid pass the strain-history field ``w_hist`` (passive stress C ε(w)).
+    """
+    from skfem.helpers import sym_grad
+
+    basis = ops.basis
+    field = u if w_hist is None else w_hist
+    g = basis.interpolate(field).grad  # (2, 2, nel, nq)
+    eps = 0.5 * (g + np.swapaxes(g, 0, 1))
+    tr = eps[0, 0] + eps[1, 1]
+    sig = 2.0 * mu * eps + lam * tr[None, None] * np.eye(2)[:, :, None, None]
+    xq = basis.global_coordinates().value
+    nel, nq = xq.shape[1:]
+    region = np.repeat(ops.mesh.motor_region[:, None], nq, axis=1).ravel()
+    N = ops.motor.tensors_at(xq.reshape(2, -1), region).reshape(2, 2, nel, nq)
+    T = np.broadcast_to(np.asarray(tension_nN_per_um, dtype=float), (nel,))
+    sig = sig + N * T[None, None, :, None]
+    wq = basis.dx  # (nel, nq)
+    mean = np.einsum("ijeq,eq->eij", sig, wq) / wq.sum(axis=1)[:, None, None]
+    return mean

@@ -1,0 +1,1 @@
+"""optocell.plot"""

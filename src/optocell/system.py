@@ -1,0 +1,147 @@
+"""A ready-to-solve system: pattern + mesh + motor + operators + model parameters.
+
+``build_system`` is the one entry point the higher stages use. Everything expensive (mesh,
+assembly, factorizations, reduced models) is built once and cached by the inputs that
+determine it; changing only ``lp`` or the cell parameters reuses mesh and assembly.
+"""
+
+from __future__ import annotations
+
+import functools
+import logging
+import time
+from dataclasses import dataclass, field
+from typing import Optional, Union
+
+import numpy as np
+
+from .errors import InputError
+from .linalg import factorize
+from .mesh import Mesh, PARegion, build_mesh
+from .motor import MotorField, motor_field
+from .operators import Operators, assemble
+from .params import Model
+from .patterns import Pattern
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(eq=False)
+class System:
+    """Operators with the model's coefficients applied; factorizations cached on demand."""
+
+    pattern: Pattern
+    model: Model
+    ops: Operators
+    timings_s: dict = field(default_factory=dict)
+    _cache: dict = field(default_factory=dict, repr=False)
+
+    # -- coefficients -----------------------------------------------------------------
+    @property
+    def mesh(self) -> Mesh:
+        return self.ops.mesh
+
+    @property
+    def n_dofs(self) -> int:
+        return self.ops.n_dofs
+
+    @property
+    def Y(self) -> float:
+        return self.model.Y
+
+    @property
+    def energy_coeff(self) -> float:
+        return self.model.energy_density_coefficient
+
+    @property
+    def lame(self):
+        return self.model.cell.lame
+
+    @functools.cached_property
+    def K(self):
+        """Elastic stiffness K [nN/µm] (the viscous one is τ_c K)."""
+        lam, mu = self.lame
+        return self.ops.stiffness(lam, mu)
+
+    @functools.cached_property
+    def M_Y(self):
+        """Foundation Y ∫_adh u·v [nN/µm³ · µm²]."""
+        return (self.Y * self.ops.M_adh).tocsr()
+
+    @functools.cached_property
+    def A(self):
+        """K + M_Y, the static operator (SPD)."""
+        return (self.K + self.M_Y).tocsr()
+
+    def factor(self, name: str, matrix_fn):
+        """Factorization cached under ``name`` (e.g. the backward-Euler matrix of a dt)."""
+        if name not in self._cache:
+            t = time.perf_counter()
+            self._cache[name] = factorize(matrix_fn())
+            self.timings_s[f"factorize {name}"] = time.perf_counter() - t
+        return self._cache[name]
+
+    @property
+    def static_solver(self):
+        return self.factor("static", lambda: self.A)
+
+    def cached(self, name: str, builder):
+        if name not in self._cache:
+            self._cache[name] = builder()
+        return self._cache[name]
+
+    @property
+    def tension_per_kPa(self) -> float:
+        """2D tension [nN/µm] of 1 kPa motor stress (× h_c)."""
+        return self.model.cell.h_c
+
+    def describe(self) -> dict:
+        m = self.mesh
+        return {
+            "pattern": self.pattern.name,
+            "cell_area_um2": m.cell_area_um2,
+            "adhesive_area_um2": m.adhesive_area_um2,
+            "mesh_size_um": m.mesh_size_um,
+            "n_triangles": m.n_triangles,
+            "n_dofs": self.n_dofs,
+            "element": "P2 (continuous, vector)",
+            "motor": self.ops.motor.label,
+        }
+
+
+@functools.lru_cache(maxsize=16)
+def _assemble_cached(mesh: Mesh, motor_key: str, motor: MotorField) -> Operators:
+    return assemble(mesh, motor)
+
+
+def build_system(
+    pattern: Pattern,
+    model: Optional[Model] = None,
+    motor: Union[MotorField, str, float, None] = None,
+    mesh_size_um: Optional[float] = None,
+    pa_region: Optional[PARegion] = None,
+) -> System:
+    """Mesh, assemble and parametrise ``pattern`` (cached by the inputs)."""
+    model = model or Model()
+    if not isinstance(motor, MotorField):
+        motor = motor_field(motor, pattern)
+    t0 = time.perf_counter()
+    mesh = build_mesh(pattern, mesh_size_um, pa_region)
+    t1 = time.perf_counter()
+    ops = _assemble_cached(mesh, motor.key(), motor)
+    t2 = time.perf_counter()
+    return _system_cached(pattern, model, ops, {"mesh": t1 - t0, "assemble": t2 - t1})
+
+
+_SYSTEMS: dict = {}
+
+
+def _system_cached(pattern, model, ops, timings) -> System:
+    key = (id(ops), model)
+    sysm = _SYSTEMS.get(key)
+    if sysm is None or sysm.ops is not ops:
+        if len(_SYSTEMS) > 32:
+            _SYSTEMS.clear()
+        sysm = System(pattern, model, ops, dict(timings))
+        _SYSTEMS[key] = sysm
+    return sysm
