@@ -26,7 +26,7 @@ from __future__ import annotations
 import logging
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence, Union
 
@@ -341,13 +341,25 @@ class OrientationField:
     mask: np.ndarray | None = None
     interpolation: str = "bilinear"
     isotropic_fill: bool = False
+    _T: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
 
     @property
     def pixel_size_um(self) -> float:
         return self.grid.pixel_size_um
 
+    @property
+    def mean_angle_deg(self) -> float:
+        """Order-weighted mean fibre angle, degrees in [0, 180) (ccw from +x, y up)."""
+        z = np.sum(self.order * np.exp(2j * self.theta_rad))
+        return float(np.degrees(0.5 * np.angle(z)) % 180.0)
+
     def tensor_grid(self) -> np.ndarray:
-        """The tensor field on the pixel grid, shape (2, 2, H, W)."""
+        """The tensor field on the pixel grid, shape (2, 2, H, W) (computed once, cached)."""
+        if self._T is None:
+            self._T = self._tensor_grid()
+        return self._T
+
+    def _tensor_grid(self) -> np.ndarray:
         c, s = np.cos(self.theta_rad), np.sin(self.theta_rad)
         S = self.order
         T = np.empty((2, 2) + self.theta_rad.shape)
