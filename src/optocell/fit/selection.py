@@ -1,0 +1,125 @@
+"""Model selection (supplement Section 7, Fig. 4): every combination of constitutive law
+{elastic, kelvin-voigt, maxwell} × PA profile {rectangular, exponential, double-sigmoid} is
+fitted to the same curve (each law with its own baseline σ_back) and ranked by AIC (ties by
+BIC). The viscous fluid is listed as excluded with its reason (no steady state).
+
+``selection.table()`` is the ranking table (one row per combination, best first) with
+ΔAIC and Akaike weights w_i = exp(-ΔAIC_i/2) / Σ exp(-ΔAIC_j/2).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Optional, Sequence
+
+import numpy as np
+
+from ..activation import PROFILE_NAMES
+from .photoactivation import EXCLUDED_LAWS, FIT_LAWS, Forward, PAFit, check_law, check_profile, fit_photoactivation
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class Selection:
+    """All fitted combinations, best (lowest AIC) first."""
+
+    fits: list  #: list[PAFit], ranked
+    excluded: list  #: [{"model", "reason"}]
+    failed: list = field(default_factory=list)  #: [{"model", "profile", "error"}]
+    timing_s: float = 0.0
+
+    @property
+    def best(self) -> PAFit:
+        return self.fits[0]
+
+    def get(self, law: str, profile: str) -> Optional[PAFit]:
+        for f in self.fits:
+            if f.law == law and f.profile_name == profile:
+                return f
+        return None
+
+    def table(self) -> list[dict]:
+        aics = np.array([f.statistics["aic"] for f in self.fits])
+        d = aics - aics.min()
+        w = np.exp(-0.5 * d)
+        w /= w.sum()
+        rows = []
+        for i, (f, da, wi) in enumerate(zip(self.fits, d, w)):
+            st = f.statistics
+            rows.append({
+                "rank": i + 1, "model": f.law, "profile": f.profile_name, "n_params": st["n_params"],
+                "rss": st["rss"], "chi2_red": st["chi2_red"], "aic": st["aic"], "bic": st["bic"], "delta_aic": float(da),
+                "akaike_weight": float(wi), "sigma_back_kPa": f.sigma_back_kPa, "sigma_max_kPa": f.sigma_max_kPa,
+                "n_warnings": len(f.warnings),
+            })
+        return rows
+
+    def ranking(self) -> list[dict]:
+        """``[{"model", "profile", "aic"}]``, best first (the CLI contract)."""
+        return [{"model": f.law, "profile": f.profile_name, "aic": f.statistics["aic"]} for f in self.fits]
+
+    def to_dict(self) -> dict:
+        return {"ranking": self.ranking(), "table": self.table(), "excluded": self.excluded, "failed": self.failed,
+                "time_s": self.timing_s}
+
+    def columns(self) -> dict:
+        """The ranking table as columns (for CSV output)."""
+        rows = self.table()
+        keys = list(rows[0]) if rows else []
+        return {k: [r[k] for r in rows] for k in keys}
+
+
+def select_models(curve, trace, laws: Sequence[str] = FIT_LAWS, profiles: Sequence[str] = PROFILE_NAMES,
+                  dt_max_s: float = 1.0, lp_um=None, lp_stderr_um=None, lp_source: str = "given", decay=None,
+                  starts: Optional[dict] = None, precomputed: Optional[Sequence[PAFit]] = None, **kw) -> Selection:
+    """Fit every (law, profile) combination and rank by AIC.
+
+    ``starts``: optional ``{profile: {param: value}}`` starting values; ``precomputed``: fits
+    already done for some combinations (reused, not refitted); ``kw`` go to
+    :func:`~optocell.fit.photoactivation.fit_photoactivation`.
+    """
+    from .baseline import fit_baseline
+
+    t0 = time.perf_counter()
+    laws = [check_law(x) for x in laws]
+    profiles = [check_profile(x) for x in profiles]
+    done = {(f.law, f.profile_name): f for f in (precomputed or [])}
+    fits, failed = [], []
+    for law in laws:
+        fwd = None
+        base = None
+        for prof in profiles:
+            if (law, prof) in done:
+                fits.append(done[(law, prof)])
+                continue
+            try:
+                if fwd is None:
+                    fwd = Forward(trace, law, curve.time_s, dt_max_s)
+                    base = fit_baseline(curve, fwd, lp_um=lp_um, lp_stderr_um=lp_stderr_um, lp_source=lp_source,
+                                        decay=decay)
+                fits.append(fit_photoactivation(curve, fwd, prof, baseline=base,
+                                                start=(starts or {}).get(prof), **kw))
+            except (ArithmeticError, ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
+                from ..errors import InputError
+
+                if isinstance(exc, InputError):
+                    raise
+                log.warning("selection: %s + %s failed: %s", law, prof, exc)
+                failed.append({"model": law, "profile": prof, "error": f"{type(exc).__name__}: {exc}"})
+    if not fits:
+        raise RuntimeError("model selection: every combination failed")
+    fits.sort(key=lambda f: (_finite(f.statistics["aic"]), _finite(f.statistics["bic"])))
+    excluded = [{"model": k, "reason": v} for k, v in EXCLUDED_LAWS.items()]
+    sel = Selection(fits=fits, excluded=excluded, failed=failed, timing_s=time.perf_counter() - t0)
+    log.info("selection: best %s + %s (AIC %.4g) of %d in %.2f s", sel.best.law, sel.best.profile_name,
+             sel.best.statistics["aic"], len(fits), sel.timing_s)
+    return sel
+
+
+def _finite(x) -> float:
+    x = float(x)
+    return x if math.isfinite(x) else float("inf")
