@@ -93,3 +93,17 @@ def test_plot_decay_returns_axes():
     res = D.analyze_decay(_grid(), D.disc_outline(1000.0))
     ax = plot_decay(res)
     assert ax.get_xlabel().startswith("distance")
+
+
+def test_disc_model_on_mask_outline():
+    from optocell.imaging import PixelGrid
+
+    g = _grid(decay_length_um=6.0, profile="disc_model", spacing_um=0.5)
+    pg = PixelGrid((201, 201), 0.4)
+    X, Y = pg.pixel_centres()
+    mask = D.mask_outline(X**2 + Y**2 <= 1000 / math.pi, 0.4)
+    assert D.analyze_decay(g, mask).model_lp_um is None  # auto: no model for a mask
+    res = D.analyze_decay(g, mask, model_profile="disc")
+    assert res.model_lp_um == pytest.approx(6.0, rel=0.03)
+    with pytest.raises(InputError, match="model"):
+        D.analyze_decay(g, mask, model_profile="bessel")

@@ -498,6 +498,7 @@ class DecayResult:
     model_lp_um: float | None
     model_amplitude_um: float | None
     outline: Outline
+    model_func: Callable | None = field(default=None, repr=False)  #: the fitted model shape f(d, l_p)
 
     def to_dict(self) -> dict:
         return {
@@ -520,11 +521,13 @@ class DecayResult:
         return self.amplitude_um * np.exp(-d / self.decay_length_um)
 
 
-def analyze_decay(grid: DisplacementGrid, outline: Outline, bin_um: float | None = None, model_profile: Callable | None = None, max_distance_um: float | None = None) -> DecayResult:
+def analyze_decay(grid: DisplacementGrid, outline: Outline, bin_um: float | None = None, model_profile="auto", max_distance_um: float | None = None) -> DecayResult:
     """Profile + the three decay measures (see the module docstring).
 
-    ``model_profile`` defaults to :func:`disc_model_profile` for a disc outline; for other
-    outlines the model fit is skipped unless a callable ``f(d_um, lp_um)`` is given.
+    ``model_profile``: ``"auto"`` (default; :func:`disc_model_profile` for a disc outline,
+    no model fit for other outlines), ``"disc"`` (the disc model with the equivalent radius
+    sqrt(area/π) of any outline, e.g. a mask of a round cell), ``"none"``/``None``, or a
+    callable ``f(d_um, lp_um)``.
     """
     prof = decay_profile(grid, outline, bin_um, max_distance_um)
     d, u = prof.distance_um, prof.displacement_um
@@ -539,14 +542,22 @@ def analyze_decay(grid: DisplacementGrid, outline: Outline, bin_um: float | None
     if np.count_nonzero(sel_in) < 3:
         log.warning("fewer than 3 bins inside the cell beyond the peak: no exponential fit")
     hm = half_max_distance(prof)
-    if model_profile is None and outline.kind == "disc":
-        model_profile = disc_model_profile(outline.radius_um)
+    if isinstance(model_profile, str):
+        if model_profile not in ("auto", "disc", "none"):
+            raise InputError(f"model: {model_profile!r} is not allowed; choose auto, disc or none")
+        if model_profile == "disc" or (model_profile == "auto" and outline.kind == "disc"):
+            r0 = outline.radius_um if outline.kind == "disc" else math.sqrt(outline.area_um2 / math.pi)
+            model_profile = disc_model_profile(r0)
+        else:
+            model_profile = None
     lp = lpA = None
     if model_profile is not None:
         fit = fit_model_lp(prof, model_profile)
         lp, lpA = fit["lp_um"], fit["amplitude_um"]
     log.info("decay: λ=%.3g µm, half-max=%.3g µm, model l_p=%s", lam, hm, lp)
-    return DecayResult(prof, lam, A, lam_out, hm, d_peak, float(u[k_in]), lp, lpA, outline)
+    res = DecayResult(prof, lam, A, lam_out, hm, d_peak, float(u[k_in]), lp, lpA, outline)
+    res.model_func = model_profile
+    return res
 
 
 def measures_table(results: Sequence[DecayResult], labels: Sequence[str] | None = None) -> dict:

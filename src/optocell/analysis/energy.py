@@ -5,7 +5,8 @@ Input is a long table (one row per cell and time point) with the columns
 
 Per cell (:class:`CellResponse`)
     ``baseline_pJ``: mean energy of the samples with ``time_s < pa_time_s``;
-    ``peak_pJ``/``time_of_peak_s``: the highest value with ``time_s >= pa_time_s``;
+    ``peak_pJ``/``time_of_peak_s``: the highest value with ``time_s >= pa_time_s`` and its
+    time (``time_to_peak_s`` = time_of_peak_s - pa_time_s);
     ``increase_pJ = peak_pJ - baseline_pJ`` (Fig. S1g);
     ``relative_increase = increase_pJ / baseline_pJ`` (dimensionless).
 Per condition
@@ -114,6 +115,12 @@ class CellResponse:
     time_of_peak_s: float
     time_s: np.ndarray
     strain_energy_pJ: np.ndarray
+    pa_time_s: float = 0.0
+
+    @property
+    def time_to_peak_s(self) -> float:
+        """Time of the peak after the PA time [s]."""
+        return self.time_of_peak_s - self.pa_time_s
 
     def to_dict(self) -> dict:
         return {
@@ -124,6 +131,7 @@ class CellResponse:
             "increase_pJ": self.increase_pJ,
             "relative_increase": self.relative_increase,
             "time_of_peak_s": self.time_of_peak_s,
+            "time_to_peak_s": self.time_to_peak_s,
         }
 
 
@@ -185,7 +193,7 @@ def cell_response(cell_id: str, condition: str, t: np.ndarray, e: np.ndarray, pa
     else:
         log.warning("cell %s: baseline %.3g pJ <= 0, relative increase undefined", cell_id, base)
         rel = float("nan")
-    return CellResponse(cell_id, condition, base, peak, inc, rel, float(t[k]), t, e)
+    return CellResponse(cell_id, condition, base, peak, inc, rel, float(t[k]), t, e, float(pa_time_s))
 
 
 def normalized_curve(cells: Sequence[CellResponse]) -> ConditionCurve:
@@ -260,7 +268,7 @@ def analyze_energy(table: EnergyTable, pa_time_s: float, metric: str = "increase
     for cond in conditions:
         cc = [c for c in cells if c.condition == cond]
         entry = {"n_cells": len(cc)}
-        for m in METRICS + ("time_of_peak_s",):
+        for m in METRICS + ("time_to_peak_s",):
             v = np.array([getattr(c, m) for c in cc], float)
             base, unit = (m[:-3], "_pJ") if m.endswith("_pJ") else ((m[:-2], "_s") if m.endswith("_s") else (m, ""))
             entry[f"{base}_mean{unit}"] = float(np.nanmean(v))

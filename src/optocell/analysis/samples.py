@@ -104,8 +104,9 @@ def fibre_image(shape=(256, 256), angle_deg: float = 30.0, kappa: float | None =
     """Image of straight fibre segments (float, ~[0, 1]).
 
     Fibre angles (ccw from +x, y up) are ``angle_deg`` + axial von-Mises spread: 2(θ-θ0)
-    ~ VonMises(0, kappa), so the nominal order is I1(κ)/I0(κ); ``kappa=None`` gives
-    perfectly aligned fibres (order 1), ``kappa=0`` isotropic fibres.
+    ~ VonMises(0, kappa) (stratified quantiles, so the sample is symmetric), nominal order
+    I1(κ)/I0(κ); ``kappa=None`` gives perfectly aligned fibres (order 1), ``kappa=0``
+    uniformly spread (isotropic) fibres. Positions are random (seeded).
     """
     rng = np.random.default_rng(seed)
     H, W = shape
@@ -114,13 +115,19 @@ def fibre_image(shape=(256, 256), angle_deg: float = 30.0, kappa: float | None =
     Y = (H - 1) - yy  # y up
     img = np.zeros(shape)
     t0 = math.radians(angle_deg)
-    for _ in range(n_fibres):
-        if kappa is None:
-            th = t0
-        elif kappa == 0:
-            th = rng.uniform(0, math.pi)
-        else:
-            th = t0 + 0.5 * rng.vonmises(0.0, kappa)
+    # stratified angles (quantiles of the distribution, shuffled): the sample of fibre
+    # angles is exactly symmetric about angle_deg with the nominal spread
+    q = (np.arange(n_fibres) + 0.5) / n_fibres
+    if kappa is None:
+        thetas = np.full(n_fibres, t0)
+    elif kappa == 0:
+        thetas = t0 + math.pi * (q - 0.5)
+    else:
+        from scipy.stats import vonmises
+
+        thetas = t0 + 0.5 * vonmises.ppf(q, kappa)
+    thetas = rng.permutation(thetas)
+    for th in thetas:
         cx, cy = rng.uniform(0, W), rng.uniform(0, H)
         ex, ey = math.cos(th), math.sin(th)
         # distance to the segment

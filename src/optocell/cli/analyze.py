@@ -63,6 +63,7 @@ def register(subparsers) -> None:
     d.add_argument("--pixel-size", type=positive_float("--pixel-size"), metavar="UM", help="mask pixel size [µm]")
     d.add_argument("--origin", type=_origin, default="center", help="mask coordinates: center (default), lower_left or X,Y of the image centre [µm]")
     d.add_argument("--bin", type=positive_float("--bin"), metavar="UM", help="distance bin width [µm] (default: grid spacing)")
+    d.add_argument("--model", default="auto", choices=["auto", "disc", "none"], help="model fitted for l_p: auto (disc model for --pattern disc), disc (equivalent-radius disc for any outline), none")
     d.add_argument("--max-distance", type=positive_float("--max-distance"), metavar="UM", help="use only points within this distance of the edge [µm]")
     _common(d)
     d.set_defaults(func=run_decay)
@@ -134,7 +135,7 @@ def run_decay(args) -> int:
         if args.area is None:
             raise InputError(f"--area: required with --pattern {args.pattern} (area in µm², e.g. --area 1000)")
         outline = D.pattern_outline(args.pattern, args.area, args.center)
-    res = D.analyze_decay(grid, outline, bin_um=args.bin, max_distance_um=args.max_distance)
+    res = D.analyze_decay(grid, outline, bin_um=args.bin, model_profile=args.model, max_distance_um=args.max_distance)
     out = res.to_dict()
     written = []
     if args.out is not None:

@@ -43,12 +43,9 @@ def plot_decay(result, ax=None):
     din = d[d >= result.peak_distance_um]
     if np.isfinite(result.decay_length_um):
         ax.plot(din, result.fit_curve(din), ":", color="C0", lw=2, label=f"exp fit λ = {result.decay_length_um:.2f} µm")
-    if result.model_lp_um is not None and result.outline.kind == "disc":
-        from ..analysis.decay import disc_model_profile
-
-        f = disc_model_profile(result.outline.radius_um)
+    if result.model_lp_um is not None and getattr(result, "model_func", None) is not None:
         dd = np.linspace(0, d.max(), 200)
-        ax.plot(dd, result.model_amplitude_um * f(dd, result.model_lp_um), "--", color="C1", label=f"disc model l_p = {result.model_lp_um:.2f} µm")
+        ax.plot(dd, result.model_amplitude_um * result.model_func(dd, result.model_lp_um), "--", color="C1", label=f"model l_p = {result.model_lp_um:.2f} µm")
     if np.isfinite(result.half_max_um):
         ax.axvline(result.peak_distance_um + result.half_max_um, color="C2", lw=1, label=f"half max {result.half_max_um:.2f} µm")
     ax.axvline(0.0, color="0.6", lw=0.8)
