@@ -137,3 +137,32 @@ def test_read_write_roundtrip_and_errors(tmp_path):
         im.check_mask(m, shape=(13, 10))
     with pytest.raises(InputError, match="sizes must match"):
         im.orientation_field(np.ones((13, 10)), 1.0, mask=m)
+
+
+def test_rgb_and_stack_inputs(tmp_path):
+    import tifffile
+
+    rgb = np.zeros((8, 9, 3), np.uint8)
+    rgb[2:5, 3:6, 0] = 255
+    im.write_image(tmp_path / "rgb.png", rgb)
+    img = im.read_image(tmp_path / "rgb.png")
+    assert img.shape == (8, 9) and img.max() == pytest.approx(85.0)
+    assert im.read_mask(tmp_path / "rgb.png").sum() == 9
+    tifffile.imwrite(tmp_path / "stack.tif", np.zeros((3, 8, 9), np.uint16), photometric="minisblack")
+    with pytest.raises(InputError, match="single 2-D"):
+        im.read_image(tmp_path / "stack.tif")
+    (tmp_path / "x.jpg2").write_bytes(b"")
+    with pytest.raises(InputError, match="extension"):
+        im.read_image(tmp_path / "x.jpg2")
+
+
+def test_pillow_fallback_reads_png(tmp_path, monkeypatch):
+    import sys
+
+    a16 = (np.arange(60).reshape(6, 10) * 1000).astype(np.uint16)
+    im.write_image(tmp_path / "a.png", a16)
+    for name in ("skimage", "skimage.io", "skimage.measure", "skimage.feature"):
+        monkeypatch.setitem(sys.modules, name, None)  # import → ImportError
+    np.testing.assert_array_equal(im.read_image(tmp_path / "a.png"), a16.astype(float))
+    with pytest.raises(InputError, match="install optocell\\[image\\]"):
+        im.mask_to_polygons(np.ones((5, 5), bool), 1.0)

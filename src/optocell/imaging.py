@@ -70,8 +70,7 @@ def _load_array(path: Path, field: str) -> np.ndarray:
                 raise InputError("tifffile: not installed; TIFF input needs it (install optocell[image])") from None
             arr = tifffile.imread(str(path))
         else:
-            io = _skimage("io")
-            arr = io.imread(str(path))
+            arr = _read_other(path)
     except InputError:
         raise
     except Exception as exc:  # corrupt / not an image
@@ -80,6 +79,20 @@ def _load_array(path: Path, field: str) -> np.ndarray:
     if arr.dtype == object or arr.size == 0:
         raise InputError(f"{field}: cannot read image {str(path)!r} (no pixel data)")
     return arr
+
+
+def _read_other(path: Path) -> np.ndarray:
+    """PNG & co. with scikit-image (imageio), or Pillow when scikit-image is absent."""
+    try:
+        import skimage.io as io
+    except ImportError:
+        io = None
+    if io is not None:
+        return io.imread(str(path))
+    from PIL import Image  # a matplotlib dependency
+
+    with Image.open(path) as im:
+        return np.asarray(im)
 
 
 def _to_grey(arr: np.ndarray, field: str, name: str) -> np.ndarray:
@@ -466,8 +479,16 @@ def write_image(path: str | os.PathLike, array: np.ndarray) -> Path:
 
             tifffile.imwrite(str(tmp), arr)
         elif suffix == ".png":
-            io = _skimage("io")
-            io.imsave(str(tmp), arr, check_contrast=False)
+            try:
+                import skimage.io as io
+            except ImportError:
+                io = None
+            if io is not None:
+                io.imsave(str(tmp), arr, check_contrast=False)
+            else:
+                from PIL import Image
+
+                Image.fromarray(arr).save(str(tmp), format="PNG")
         else:
             raise InputError(f"path: {str(path)!r}: image output must end in .tif, .tiff or .png")
     return path
