@@ -374,13 +374,14 @@ def _num(v):
 # --------------------------------------------------------------------------- the fit
 def fit_photoactivation(curve, forward: Forward, profile: str = "double-sigmoid", baseline=None,
                         start: Optional[Mapping] = None, free_background: bool = False, n_polish: int = 2,
-                        absolute_sigma: bool = False, max_nfev: int = 400) -> PAFit:
+                        absolute_sigma: bool = False, max_nfev: int = 400, quiet: bool = False) -> PAFit:
     """Fit a PA stress profile to ``curve`` (see the module docstring).
 
     ``baseline``: a :class:`~optocell.fit.baseline.BaselineFit` for this law (fitted here if
     None); ``start``: optional starting values by reported name (e.g. a preset), always polished
     in addition to the data-driven starts; ``n_polish``: number of data-driven candidates
-    polished with the full model.
+    polished with the full model; ``quiet``: log identifiability warnings at INFO instead of
+    WARNING (used by the model selection for the combinations nobody asked for).
     """
     from scipy.optimize import least_squares
 
@@ -516,7 +517,7 @@ def fit_photoactivation(curve, forward: Forward, profile: str = "double-sigmoid"
     if not best.success:
         warns.append(f"optimizer did not converge: {best.message}")
     for w in warns:
-        log.warning("%s + %s fit: %s", forward.law, name, w)
+        log.log(logging.INFO if quiet else logging.WARNING, "%s + %s fit: %s", forward.law, name, w)
     U_grid = forward.energy_grid(sb, prof)
     bounds = {k: (float(lo), float(hi)) for k, lo, hi in
               zip(spec.reported, spec.reported_values(spec.lower), spec.reported_values(spec.upper))}

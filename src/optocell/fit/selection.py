@@ -101,6 +101,7 @@ def select_models(curve, trace, laws: Sequence[str] = FIT_LAWS, profiles: Sequen
                     fwd = Forward(trace, law, curve.time_s, dt_max_s)
                     base = fit_baseline(curve, fwd, lp_um=lp_um, lp_stderr_um=lp_stderr_um, lp_source=lp_source,
                                         decay=decay)
+                kw.setdefault("quiet", True)
                 fits.append(fit_photoactivation(curve, fwd, prof, baseline=base,
                                                 start=(starts or {}).get(prof), **kw))
             except (ArithmeticError, ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
