@@ -14,6 +14,7 @@ actin_mask.png     cell mask for the actin image (disc)
 vinculin.tif       16-bit focal-adhesion image (Gaussian blobs + background)
 cell_mask.png      cell mask for the vinculin image (disc)
 disc_mask.png      1000 µm² disc at 0.5 µm/px, for ``imaging.mask_to_polygons``
+cells/, *_manifest.csv  3 conditions × 4 cells of actin/vinculin images for ``analyze images``
 truth.json         the parameters used (decay length, angle, order, blob area, ...)
 README.txt         commands to try
 ================== ===================================================================
@@ -192,6 +193,33 @@ def _to_uint16(img: np.ndarray) -> np.ndarray:
     return np.rint((img - lo) / (hi - lo if hi > lo else 1.0) * 60000).astype(np.uint16)
 
 
+CELL_SET = {"disc": 6.0, "donut": 6.0, "hazard": 1.5}  #: condition -> von-Mises κ of the actin fibres
+
+
+def write_cell_set(out: Path, n_cells: int = 4, shape=(128, 128)) -> dict:
+    """Per-cell actin + vinculin images and masks under ``out/cells`` and two manifests."""
+    from ..imaging import write_image
+    from ..io.atomic import write_csv
+
+    a_rows, v_rows = [], []
+    seed = 100
+    for cond, kappa in CELL_SET.items():
+        for k in range(1, n_cells + 1):
+            seed += 1
+            cid = f"{cond}-{k}"
+            mask = disc_mask(shape, 0.45 * shape[0])
+            actin = fibre_image(shape, 90.0, kappa=kappa, n_fibres=150, length_px=30.0, seed=seed)
+            vin, cell, _ = vinculin_image(shape, 0.45 * shape[0], n_blobs=12 + 2 * k, blob_radius_px=2.5, seed=seed)
+            write_image(out / "cells" / f"actin_{cid}.tif", _to_uint16(actin))
+            write_image(out / "cells" / f"vinculin_{cid}.tif", vin)
+            write_image(out / "cells" / f"mask_{cid}.png", mask)
+            a_rows.append((cid, cond, f"cells/actin_{cid}.tif", f"cells/mask_{cid}.png"))
+            v_rows.append((cid, cond, f"cells/vinculin_{cid}.tif", f"cells/mask_{cid}.png"))
+    for name, rows in (("actin_manifest.csv", a_rows), ("vinculin_manifest.csv", v_rows)):
+        write_csv(out / name, {"cell_id": [r[0] for r in rows], "condition": [r[1] for r in rows], "image": [r[2] for r in rows], "mask": [r[3] for r in rows]})
+    return {"actin_manifest": "actin_manifest.csv", "vinculin_manifest": "vinculin_manifest.csv", "cells_per_condition": n_cells, "actin_kappa": dict(CELL_SET), "actin_angle_deg": 90.0, "nominal_order": {c: nominal_order(k) for c, k in CELL_SET.items()}}
+
+
 def write_samples(out_dir: str | os.PathLike) -> dict:
     """Write every sample input into ``out_dir`` (atomically, file by file); returns the truth."""
     from ..imaging import write_image
@@ -228,6 +256,8 @@ def write_samples(out_dir: str | os.PathLike) -> dict:
     X, Y = g.pixel_centres()
     write_image(out / "disc_mask.png", X**2 + Y**2 <= area / math.pi)
     truth["disc_mask"] = {"file": "disc_mask.png", "pixel_size_um": pd, "area_um2": area, "origin": "center"}
+    # 6. many cells for the batch image analyses (Fig. S1d-e)
+    truth["images"] = write_cell_set(out)
     write_json(out / "truth.json", truth)
     write_text(
         out / "README.txt",
@@ -236,7 +266,9 @@ def write_samples(out_dir: str | os.PathLike) -> dict:
         "  optocell analyze energy cells.csv --pa-time 0 --json\n"
         "  optocell analyze actin actin.tif --mask actin_mask.png --json\n"
         "  optocell analyze adhesion vinculin.tif --mask cell_mask.png --pixel-size 0.2 --json\n"
-        "  optocell analyze decay displacement.csv --mask disc_mask.png --pixel-size 0.5 --json\n\n"
+        "  optocell analyze decay displacement.csv --mask disc_mask.png --pixel-size 0.5 --json\n"
+        "  optocell analyze images actin_manifest.csv --kind actin --json\n"
+        "  optocell analyze images vinculin_manifest.csv --kind adhesion --pixel-size 0.2 --json\n\n"
         "Add --out DIR to any of them to write the tables and plots.\n"
         "In Python: optocell.imaging.mask_to_polygons(optocell.imaging.read_mask('disc_mask.png'), 0.5)\n",
     )

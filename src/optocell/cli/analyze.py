@@ -1,6 +1,7 @@
 """``optocell analyze``: experiment-side analyses of Fig. S1 and sample inputs.
 
-Subcommands: ``decay``, ``energy``, ``actin``, ``adhesion``, ``samples``. Each prints a
+Subcommands: ``decay``, ``energy``, ``actin``, ``adhesion``, ``images`` (many cells,
+ANOVA across conditions), ``samples``. Each prints a
 short table (or ``--json``) and, with ``--out DIR``, writes its tables (CSV/JSON, columns
 with units) and plots (PNG) atomically into DIR. All inputs are validated before anything
 is written, so a bad input leaves no file behind.
@@ -91,6 +92,18 @@ def register(subparsers) -> None:
     h.add_argument("--background", type=finite_float("--background"), default=0.0, metavar="I", help="intensity subtracted before integrating (default 0)")
     _common(h)
     h.set_defaults(func=run_adhesion)
+
+    b = sub.add_parser("images", help="actin order or adhesion area of many cells, ANOVA + Tukey across conditions (Fig. S1d-e)")
+    b.add_argument("manifest", metavar="MANIFEST.csv", help="CSV with cell_id, condition, image[, mask]; paths relative to the manifest")
+    b.add_argument("--kind", required=True, choices=["actin", "adhesion"], help="which per-cell analysis to run")
+    b.add_argument("--metric", help="per-cell value compared across conditions (default: order_parameter for actin, area_um2 for adhesion)")
+    b.add_argument("--sigma", type=positive_float("--sigma"), default=2.0, metavar="PX", help="actin: structure-tensor window σ [pixels] (default 2)")
+    b.add_argument("--weighting", default="coherence", choices=["coherence", "none"], help="actin: order parameter weighting")
+    b.add_argument("--pixel-size", type=positive_float("--pixel-size"), default=None, metavar="UM", help="adhesion: pixel size [µm] (default 1.0 with a warning)")
+    b.add_argument("--threshold", default="otsu", metavar="METHOD", help="adhesion: otsu (default), li, triangle or a number")
+    b.add_argument("--background", type=finite_float("--background"), default=0.0, metavar="I", help="adhesion: intensity subtracted first (default 0)")
+    _common(b)
+    b.set_defaults(func=run_images)
 
     s = sub.add_parser("samples", help="write small synthetic sample inputs for every analysis")
     s.add_argument("--out", metavar="DIR", type=Path, required=True, help="folder to write the samples into")
@@ -240,6 +253,44 @@ def run_adhesion(args) -> int:
         written.append(write_json(args.out / "adhesion.json", out))
         written.append(save(ax, args.out / "adhesion.png"))
     _report(args, out, ["integrated_signal", "area_um2", "area_fraction", "threshold", "threshold_method", "n_adhesions", "pixel_size_um"], written)
+    return 0
+
+
+# --------------------------------------------------------------------------- images
+
+
+def run_images(args) -> int:
+    from ..analysis.images import analyze_images, read_manifest
+
+    _check_out(args)
+    rows = read_manifest(args.manifest)
+    px = args.pixel_size
+    if px is None:
+        px = 1.0
+        if args.kind == "adhesion":
+            log.warning("--pixel-size not given: assuming 1 µm per pixel (area_um2 is then in pixels)")
+    res = analyze_images(rows, args.kind, args.metric, pixel_size_um=px, sigma_px=args.sigma, weighting=args.weighting, threshold=args.threshold, background=args.background)
+    out = res.to_dict()
+    written = []
+    if args.out is not None:
+        from ..io.atomic import write_csv, write_json
+        from ..plot.analysis import plot_image_set, save
+
+        ax = plot_image_set(res)
+        written.append(write_csv(args.out / f"{args.kind}_cells.csv", res.columns()))
+        written.append(write_json(args.out / f"{args.kind}_stats.json", out))
+        written.append(save(ax, args.out / f"{args.kind}_{res.metric}.png"))
+    if args.json:
+        print_json(out)
+        return 0
+    for cond, g in res.groups().items():
+        print(f"{cond}: n={len(g)}  {res.metric} {g.mean():.4g} ± {(g.std(ddof=1) if len(g) > 1 else float('nan')):.3g}")
+    if res.anova:
+        print(f"ANOVA ({res.metric}): F = {res.anova['F']:.4g}, p = {res.anova['p']:.3g}")
+        for t in res.tukey:
+            print(f"  Tukey {t['a']} vs {t['b']}: p = {t['p']:.3g}")
+    if written:
+        print(f"wrote {len(written)} file(s) to {args.out}: {', '.join(Path(w).name for w in written)}")
     return 0
 
 

@@ -55,6 +55,30 @@ def plot_decay(result, ax=None):
     return ax
 
 
+def plot_groups(groups: dict, ylabel: str = "", anova: dict | None = None, ax=None):
+    """Strip + box plot of ``{condition: values}``; the ANOVA (F, p) in the title if given."""
+    ax = _axes(ax)
+    names = list(groups)
+    data = [np.asarray(groups[n], float) for n in names]
+    ax.boxplot(data, positions=range(1, len(names) + 1), widths=0.5, showfliers=False)
+    rng = np.random.default_rng(0)
+    for k, v in enumerate(data, start=1):
+        ax.plot(k + rng.uniform(-0.12, 0.12, len(v)), v, "o", ms=4, alpha=0.7)
+    ax.set_xticks(range(1, len(names) + 1))
+    ax.set_xticklabels(names)
+    ax.set_ylabel(ylabel)
+    if anova:
+        ax.set_title(f"ANOVA F = {anova['F']:.3g}, p = {anova['p']:.2g}", fontsize=9)
+    return ax
+
+
+def plot_image_set(result, ax=None, metric: str | None = None):
+    """Per-cell image metric (order parameter, adhesion area, ...) by condition (Fig. S1d-e)."""
+    m = metric or result.metric
+    label = {"order_parameter": "actin order parameter [-]", "area_um2": "adhesion area [µm²]", "integrated_signal": "integrated vinculin signal [a.u.]"}
+    return plot_groups(result.groups(m), label.get(m, m), result.anova if m == result.metric else None, ax=ax)
+
+
 def plot_energy_increase(result, ax=None, metric: str | None = None):
     """Strip + box plot of a per-cell metric (default the analysis metric) by condition."""
     ax = _axes(ax)
