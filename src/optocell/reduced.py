@@ -1,0 +1,350 @@
+"""Exact reduced-order time stepping (issue 5).
+
+For a fixed mesh, foundation and motor field every law is linear and time invariant and the
+load is F(t) = Σ_j T_j(t) f_j with one or two fixed spatial fields f_j (background motor load,
+and the PA-region load for local activation). So u(t) stays in the Krylov space of
+S = A^{-1} K built from b_j = A^{-1} f_j, and everything diagonalises in the A-orthonormal Ritz
+basis of that space (K φ_i = κ_i A φ_i): A → I, K → diag κ, M_Y → diag(1-κ), and the strain
+energy form M_E = (Y/Y_s) M_Y → (Y/Y_s) diag(1-κ). Each law becomes one scalar recursion per
+mode (the very backward-Euler rule of the full model, see :mod:`optocell.laws`).
+
+The basis is built by Lanczos in the A inner product with full re-orthogonalisation (one
+factorization of A, one solve per basis vector). It is grown until, for every backward-Euler
+shift the protocol needs (z = dt/τ for Kelvin-Voigt, etc.) and for the static solve, the
+Galerkin residual of (K + zA) x = f_j in the full space is below ``rtol`` — a protocol-aware
+a-posteriori check, so the model never silently degrades; it is extended when a new shift asks
+for more. Agreement with full FE time stepping is tested to ≤ 1e-8 relative in U_s(t).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .laws import modal_step
+
+log = logging.getLogger(__name__)
+
+DEFAULT_RTOL = 1e-11
+MAX_BASIS = 400
+
+
+@dataclass(eq=False)
+class KrylovBasis:
+    """A-orthonormal Krylov basis of S = A^{-1}K from the load fields, with Ritz modes."""
+
+    V: np.ndarray  # (n, m) A-orthonormal
+    KV: np.ndarray  # K V
+    AV: np.ndarray  # A V
+    loads: np.ndarray  # (n, J) full-space load fields
+    pending: list = field(default_factory=list)  # vectors not yet expanded
+    breakdown: bool = False
+
+    @property
+    def m(self) -> int:
+        return self.V.shape[1]
+
+
+def _a_orthonormalize(w, V, AV, A):
+    """Orthogonalize w against V in the A inner product.
+
+    Returns (w, Aw, norm_after, norm_before); repeats Gram-Schmidt while a pass removes more
+    than half of the vector ("twice is enough"), at most four passes.
+    """
+    Aw = A @ w
+    before = math.sqrt(max(float(w @ Aw), 0.0))
+    nrm = before
+    for _ in range(4):
+        if not V.shape[1]:
+            break
+        h = AV.T @ w
+        w = w - V @ h
+        Aw = Aw - AV @ h
+        new = math.sqrt(max(float(w @ Aw), 0.0))
+        done = new > 0.5 * nrm
+        nrm = new
+        if done:
+            break
+    Aw = A @ w  # recompute exactly for the stored A V
+    nrm = math.sqrt(max(float(w @ Aw), 0.0))
+    return w, Aw, nrm, before
+
+
+class ReducedModelError(RuntimeError):
+    """The reduced model cannot reach its accuracy target for this protocol."""
+
+
+class ReducedModel:
+    """Ritz-mode model of one :class:`~optocell.system.System` for its load fields."""
+
+    def __init__(self, system, loads: np.ndarray, rtol: float = DEFAULT_RTOL):
+        self.system = system
+        self.rtol = rtol
+        self.K = system.K
+        self.A = system.A
+        self.solver = system.static_solver
+        loads = np.atleast_2d(np.asarray(loads, dtype=float).T).T  # (n, J)
+        self.loads = loads
+        n = loads.shape[0]
+        self._cap = 64
+        self._m = 0
+        self._Vbuf = np.zeros((n, self._cap), order="F")
+        self._KVbuf = np.zeros((n, self._cap), order="F")
+        self._AVbuf = np.zeros((n, self._cap), order="F")
+        self._queue: list = []
+        self.checked_shifts: set = set()
+        self.trusted: set = set()
+        self.traj_rtol = 1e-8
+        self.breakdown = False
+        for j in range(loads.shape[1]):
+            b = self.solver.solve(loads[:, j])
+            self._add(b, seed=True)
+        self._extend(8)
+        self._modes()
+
+    # -- basis construction ---------------------------------------------------------
+    def _add(self, w, seed=False) -> bool:
+        w, Aw, nrm, before = _a_orthonormalize(w, self._V, self._AV, self.A)
+        # a vector (nearly) inside the span adds nothing but rounding noise: deflate it
+        if before == 0.0 or nrm <= 1e-10 * before:
+            return False
+        v = w / nrm
+        Av = Aw / nrm
+        Kv = self.K @ v
+        if self._m == self._cap:
+            self._cap *= 2
+            for name in ("_Vbuf", "_KVbuf", "_AVbuf"):
+                old = getattr(self, name)
+                new = np.zeros((old.shape[0], self._cap), order="F")
+                new[:, : self._m] = old[:, : self._m]
+                setattr(self, name, new)
+        self._Vbuf[:, self._m] = v
+        self._AVbuf[:, self._m] = Av
+        self._KVbuf[:, self._m] = Kv
+        self._m += 1
+        self._queue.append(self._m - 1)
+        return True
+
+    @property
+    def _V(self):
+        return self._Vbuf[:, : self._m]
+
+    @property
+    def _KV(self):
+        return self._KVbuf[:, : self._m]
+
+    @property
+    def _AV(self):
+        return self._AVbuf[:, : self._m]
+
+    def _extend(self, count: int) -> None:
+        added = 0
+        while added < count and self._queue and self._V.shape[1] < MAX_BASIS:
+            j = self._queue.pop(0)
+            w = self.solver.solve(self._KV[:, j])
+            if self._add(w):
+                added += 1
+        if not self._queue:
+            self.breakdown = True  # invariant subspace found: the model is exact
+
+    def _modes(self) -> None:
+        import scipy.linalg as sla
+
+        Kr = self._V.T @ self._KV
+        Kr = 0.5 * (Kr + Kr.T)
+        G = self._V.T @ self._AV  # ≈ I; the generalized problem keeps Φ exactly A-orthonormal
+        G = 0.5 * (G + G.T)
+        kappa, Q = sla.eigh(Kr, G)
+        self.kappa = np.clip(kappa, 0.0, 1.0)
+        self.Q = Q
+        self.g = (self._V @ Q).T @ self.loads  # (m, J) modal loads φ_i · f_j
+        self._Phi = None
+
+    @property
+    def m(self) -> int:
+        return self._V.shape[1]
+
+    @property
+    def Phi(self) -> np.ndarray:
+        """Ritz vectors (n, m), A-orthonormal."""
+        if self._Phi is None:
+            self._Phi = self._V @ self.Q
+        return self._Phi
+
+    # -- a-posteriori check ---------------------------------------------------------
+    def residual(self, z: float) -> float:
+        """max_j ‖f_j - (K + zA) V y_j‖ / ‖f_j‖ for the Galerkin solution y_j (z = inf: static)."""
+        Kr = self._V.T @ self._KV
+        worst = 0.0
+        for j in range(self.loads.shape[1]):
+            f = self.loads[:, j]
+            fr = self._V.T @ f
+            if math.isinf(z):
+                y = fr  # A-orthonormal: V^T A V = I
+                r = f - self._AV @ y
+            else:
+                y = np.linalg.solve(Kr + z * np.eye(self.m), fr)
+                r = f - self._KV @ y - z * (self._AV @ y)
+            worst = max(worst, float(np.linalg.norm(r) / max(np.linalg.norm(f), 1e-300)))
+        return worst
+
+    def ensure(self, shifts) -> None:
+        """Grow the basis until the residual at every shift is below ``rtol``."""
+        for z in shifts:
+            key = round(float(z), 12) if not math.isinf(z) else z
+            if key in self.checked_shifts:
+                continue
+            while True:
+                res = self.residual(z)
+                if res <= self.rtol or self.breakdown or self.m >= MAX_BASIS:
+                    break
+                self._extend(8)
+                self._modes()
+            if res > self.rtol and not self.breakdown:
+                raise ReducedModelError(f"reduced model did not converge (residual {res:.2e} at shift {z:g} with {self.m} modes)")
+            log.debug("reduced model: %d modes, residual %.2e at shift %g", self.m, res, z)
+            self.checked_shifts.add(key)
+
+    # -- time stepping in modal coordinates ----------------------------------------
+    def run(self, law: str, tau: float, dt: float, tensions: np.ndarray, n_run_in: int = 0, check: bool = True) -> np.ndarray:
+        """Modal coordinates c (n_steps, m) for tensions (n_steps, J) on a uniform grid.
+
+        Solids start from the equilibrium under ``tensions[0]``; fluids start at rest and run
+        ``n_run_in`` steps under ``tensions[0]`` before the first output.
+
+        With ``check`` the backward-Euler equations of the full FE model are evaluated with the
+        reduced trajectory at sampled steps; the basis grows until their relative residual is
+        below ``traj_rtol`` (or :class:`ReducedModelError` is raised).
+        """
+        self.ensure([math.inf] + _shifts(law, tau, dt))
+        key = (law, round(tau, 12), round(dt, 12), tensions.shape[1])
+        while True:
+            c, w = self._integrate(law, tau, dt, tensions, n_run_in)
+            if not check or key in self.trusted:
+                return c
+            res = self.trajectory_residual(law, tau, dt, c, w, tensions)
+            if res <= self.traj_rtol:
+                self.trusted.add(key)
+                log.debug("reduced model trusted for %s: %d modes, trajectory residual %.2e", key, self.m, res)
+                return c
+            if self.breakdown or self.m >= MAX_BASIS:
+                raise ReducedModelError(
+                    f"trajectory residual {res:.2e} > {self.traj_rtol:.0e} with {self.m} modes ({law}, dt={dt:g} s)")
+            self._extend(16)
+            self._modes()
+
+    def trajectory_residual(self, law, tau, dt, c, w, tensions, n_samples: int = 48) -> float:
+        """Max relative residual of the full-space backward-Euler equations along (c, w)."""
+        nsteps = c.shape[0]
+        if nsteps < 2:
+            return 0.0
+        idx = np.unique(np.r_[np.linspace(1, nsteps - 1, n_samples).astype(int), nsteps - 1])
+        Phi = self.Phi
+        K, A, MY = self.K, self.A, self.system.M_Y
+        worst = 0.0
+        for n in idx:
+            u1 = Phi @ c[n]
+            F = self.loads @ tensions[n]
+            if law == "elastic":
+                r, ref = A @ u1 + F, F
+            elif law == "kelvin-voigt":
+                u0 = Phi @ c[n - 1]
+                r, ref = tau * (K @ (u1 - u0)) + dt * (A @ u1) + dt * F, dt * F
+            elif law == "viscous":
+                u0 = Phi @ c[n - 1]
+                r, ref = tau * (K @ (u1 - u0)) + dt * (MY @ u1) + dt * F, dt * F
+            else:
+                a = tau / (tau + dt)
+                u0 = Phi @ c[n - 1]
+                w0 = Phi @ w[n - 1]
+                r, ref = a * (K @ u1) + MY @ u1 + F + a * (K @ (w0 - u0)), F
+            worst = max(worst, float(np.linalg.norm(r) / max(np.linalg.norm(ref), 1e-300)))
+        return worst
+
+    def _integrate(self, law, tau, dt, tensions, n_run_in):
+        kappa = self.kappa
+        load = tensions @ self.g.T  # (n_steps, m): Σ_j T_j(t) g_ij
+        nsteps = load.shape[0]
+        if law == "elastic":
+            return -load, None
+        coef = modal_step(law, kappa, tau, dt)
+        den = coef["den"]
+        if law in ("kelvin-voigt", "viscous"):
+            from scipy.signal import lfilter
+
+            alpha = coef["keep"] / den  # c_{n+1} = alpha c_n + beta L_{n+1}
+            beta = -dt / den
+            if law == "kelvin-voigt":
+                c0 = -load[0]  # static equilibrium: A → 1
+            else:
+                # n_run_in steps of constant load from rest, in closed form
+                one = np.isclose(alpha, 1.0, rtol=0.0, atol=1e-15)
+                geo = np.where(one, float(n_run_in), (1.0 - alpha**n_run_in) / np.where(one, 1.0, 1.0 - alpha))
+                c0 = beta * load[0] * geo
+            out = np.empty((nsteps, self.m))
+            out[0] = c0
+            c = c0
+            bl = beta * load  # (n_steps, m)
+            for n in range(1, nsteps):
+                c = alpha * c + bl[n]
+                out[n] = c
+            return out, None
+        # maxwell: state (c, w), w the modal history field; vectorised over modes
+        a, k = coef["a"], coef["k"]
+        c = np.zeros(self.m)
+        w = np.zeros(self.m)
+        for _ in range(n_run_in):
+            c_new = (-load[0] - a * k * (w - c)) / den
+            w = a * (w + c_new - c)
+            c = c_new
+        out = np.empty((nsteps, self.m))
+        wout = np.empty((nsteps, self.m))
+        out[0] = c
+        wout[0] = w
+        for n in range(1, nsteps):
+            c_new = (-load[n] - a * k * (w - c)) / den
+            w = a * (w + c_new - c)
+            c = c_new
+            out[n] = c
+            wout[n] = w
+        return out, wout
+
+    def energy_pJ(self, c: np.ndarray) -> np.ndarray:
+        """U_s from modal coordinates: ½ (Y/Y_s) Σ (1-κ_i) c_i² [pJ]."""
+        from .params import FJ_PER_PJ
+
+        s = self.system
+        return 0.5 * (s.Y / s.model.Y_s) * (c**2 @ (1.0 - self.kappa)) / FJ_PER_PJ
+
+    def displacement(self, c: np.ndarray) -> np.ndarray:
+        return self.Phi @ c.T
+
+
+def _shifts(law: str, tau: float, dt: float) -> list:
+    # K + zA with: KV step τK + dt A → z = dt/τ; viscous step τK + dt M_Y = (τ-dt)K + dt A;
+    # Maxwell step aK + M_Y = A - (1-a)K. The fluids creep towards M_Y u = -F (z = -1, since
+    # M_Y = A - K); that limit is not a single-step shift, so the trajectory check in
+    # ``run`` (not a shift) guards the long-time accuracy.
+    if law == "kelvin-voigt":
+        return [dt / tau]
+    if law == "viscous":
+        return [dt / (tau - dt)] if tau != dt else [math.inf]
+    if law == "maxwell":
+        a = tau / (tau + dt)
+        return [-1.0 / (1.0 - a)]
+    return []
+
+
+def reduced_model(system, local_pa: bool) -> ReducedModel:
+    """The cached reduced model of ``system`` (one or two load fields)."""
+    ops = system.ops
+    key = "reduced:local" if local_pa else "reduced:global"
+
+    def build():
+        loads = np.column_stack([ops.f_motor, ops.f_pa]) if local_pa else ops.f_motor[:, None]
+        return ReducedModel(system, loads)
+
+    return system.cached(key, build)

@@ -1,0 +1,340 @@
+"""Time courses U_s(t) before, during and after photoactivation (Sections 2, 7; Fig. 4).
+
+``simulate(system, protocol)`` integrates one of the four laws of :mod:`optocell.laws` under
+σ_m(x, t) = (σ_bck + σ_act(x, t)) N(x) and returns a :class:`TimeCourse`. Two backends give the
+same numbers (tested to ≤ 1e-8 relative in U_s):
+
+* ``"full"``: backward Euler on the full FE system, one factorization per (law, dt), reused
+  every step;
+* ``"reduced"``: the exact Ritz-mode model of :mod:`optocell.reduced`.
+
+``backend="auto"`` (default) uses the reduced model; it verifies its own accuracy for the
+protocol's step size and grows its basis, or raises, rather than degrade silently.
+
+Times are in s relative to PA onset (t0 = 0 unless the profile says otherwise); the grid is
+t_n = t_start + n dt for n = 0..N with t_N = t_end.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Optional
+
+import numpy as np
+
+from . import activation as act
+from . import observables as obs
+from .errors import InputError, require, require_finite, require_positive
+from .laws import FLUIDS, LAWS, canonical_law, step_matrix
+from .params import FJ_PER_PJ
+from .reduced import ReducedModelError, reduced_model
+from .system import System
+
+log = logging.getLogger(__name__)
+
+MAX_STEPS = 2_000_000
+
+
+@dataclass(frozen=True)
+class Protocol:
+    """What to simulate: background stress, PA profile, law and time grid (lab units)."""
+
+    sigma_back_kPa: float
+    profile: object = field(default_factory=act.NoActivation)
+    law: str = "kelvin-voigt"
+    t_start_s: float = -300.0
+    t_end_s: float = 1000.0
+    dt_s: float = 1.0
+    run_in_s: Optional[float] = None  # fluids only: run-in from rest before t_start (default 3 τ_c)
+
+    def __post_init__(self):
+        object.__setattr__(self, "sigma_back_kPa", require_finite(self.sigma_back_kPa, "sigma_back"))
+        object.__setattr__(self, "law", canonical_law(self.law))
+        t0 = require_finite(self.t_start_s, "t_start")
+        t1 = require_finite(self.t_end_s, "t_end")
+        dt = require_positive(self.dt_s, "dt", "s")
+        require(t1 > t0, "t_end", f"must be later than t_start ({t0:g} s), got {t1:g}")
+        n = (t1 - t0) / dt
+        require(n <= MAX_STEPS, "dt", f"gives {n:.3g} steps; at most {MAX_STEPS} allowed")
+        if self.run_in_s is not None:
+            r = require_finite(self.run_in_s, "run_in")
+            require(r >= 0, "run_in", f"must be ≥ 0 s, got {r:g}")
+
+    @property
+    def n_steps(self) -> int:
+        return int(round((self.t_end_s - self.t_start_s) / self.dt_s))
+
+    @property
+    def times_s(self) -> np.ndarray:
+        return self.t_start_s + self.dt_s * np.arange(self.n_steps + 1)
+
+    def run_in_steps(self, tau_c: float) -> int:
+        if self.law not in FLUIDS:
+            return 0
+        r = 3.0 * tau_c if self.run_in_s is None else self.run_in_s
+        return int(math.ceil(r / self.dt_s - 1e-9))
+
+    def describe(self) -> dict:
+        d = {
+            "law": self.law,
+            "sigma_back_kPa": self.sigma_back_kPa,
+            "t_start_s": self.t_start_s,
+            "t_end_s": self.t_end_s,
+            "dt_s": self.dt_s,
+            "profile": getattr(self.profile, "name", str(self.profile)),
+        }
+        d.update(self.profile.params() if hasattr(self.profile, "params") else {})
+        return d
+
+
+@dataclass(eq=False)
+class TimeCourse:
+    """Result of :func:`simulate` (arrays over the time grid, lab units in the names)."""
+
+    time_s: np.ndarray
+    sigma_act_kPa: np.ndarray
+    strain_energy_pJ: np.ndarray
+    total_force_nN: Optional[np.ndarray]
+    protocol: Protocol
+    backend: str
+    info: dict = field(default_factory=dict)
+    snapshots: list = field(default_factory=list)  # [(t_s, u, w_or_None, tension_bck, tension_act)]
+
+    def summary(self) -> dict:
+        return summarize(self)
+
+
+def _tensions(system: System, protocol: Protocol, t: np.ndarray, local: bool) -> np.ndarray:
+    """(n_steps, J) motor tensions [nN/µm] multiplying the load fields."""
+    h = system.tension_per_kPa
+    sa = np.asarray(protocol.profile(t), dtype=float)
+    if local:
+        return np.column_stack([np.full_like(t, protocol.sigma_back_kPa * h), sa * h])
+    return ((protocol.sigma_back_kPa + sa) * h)[:, None]
+
+
+def _loads(system: System, local: bool) -> np.ndarray:
+    ops = system.ops
+    return np.column_stack([ops.f_motor, ops.f_pa]) if local else ops.f_motor[:, None]
+
+
+def simulate(
+    system: System,
+    protocol: Protocol,
+    backend: str = "auto",
+    with_force: bool = True,
+    snapshot_every: int = 0,
+    progress: Optional[Callable[[int, int], None]] = None,
+) -> TimeCourse:
+    """Integrate ``protocol`` on ``system``; see the module docstring for the backends."""
+    if backend not in ("auto", "full", "reduced"):
+        raise InputError(f"backend: must be auto, full or reduced, got {backend!r}")
+    t = protocol.times_s
+    local = not bool(np.all(system.mesh.pa))
+    T = _tensions(system, protocol, t, local)
+    tau = system.model.cell.tau_c
+    n_run_in = protocol.run_in_steps(tau)
+    t_wall = time.perf_counter()
+    chosen = "reduced" if backend == "auto" else backend
+    snaps = []
+    rm = c = None
+    if chosen == "reduced":
+        rm = reduced_model(system, local)
+        try:
+            c = rm.run(protocol.law, tau, protocol.dt_s, T, n_run_in)
+        except ReducedModelError as exc:
+            if backend == "reduced":
+                raise
+            log.warning("reduced model not accurate enough here (%s); using full FE time stepping", exc)
+            chosen = "full"
+    if chosen == "reduced":
+        U = rm.energy_pJ(c)
+        F = None
+        if with_force:
+            F = _force_from_modes(system, rm, c)
+        if snapshot_every:
+            for n in range(0, len(t), snapshot_every):
+                snaps.append((float(t[n]), rm.Phi @ c[n], None, T[n]))
+        info = {"modes": rm.m, "reduced_residual_rtol": rm.rtol}
+    else:
+        U, F, snaps = _full(system, protocol, T, n_run_in, with_force, snapshot_every, progress)
+        info = {"factorization": system.static_solver.backend}
+    info["wall_s"] = time.perf_counter() - t_wall
+    info["run_in_steps"] = n_run_in
+    info["local_pa"] = local
+    sa = np.asarray(protocol.profile(t), dtype=float)
+    return TimeCourse(t, sa, np.asarray(U), None if F is None else np.asarray(F), protocol, chosen, info, snaps)
+
+
+def _force_from_modes(system, rm, c: np.ndarray) -> np.ndarray:
+    """F_tot(t) from modal coordinates, through a compressed (POD) trajectory."""
+    P, w = system.ops.adhesive_quadrature
+    # compress the trajectory: c ≈ Uc S Wt with few components (exact to round-off)
+    Uc, S, Wt = np.linalg.svd(c, full_matrices=False)
+    r = int(np.sum(S > 1e-13 * S[0])) if S.size and S[0] > 0 else 0
+    if r == 0:
+        return np.zeros(c.shape[0])
+    basis_q = system.cached(f"Phi_q:{id(rm)}:{rm.m}", lambda: P @ rm.Phi)  # (2nq, m)
+    Bq = basis_q @ Wt[:r].T  # (2nq, r)
+    vals = (Uc[:, :r] * S[:r]) @ Bq.T  # (n_steps, 2nq)
+    nq = len(w)
+    mag = np.sqrt(vals[:, :nq] ** 2 + vals[:, nq:] ** 2)
+    return system.Y * (mag @ w)
+
+
+def _full(system, protocol, T, n_run_in, with_force, snapshot_every, progress):
+    law = protocol.law
+    tau = system.model.cell.tau_c
+    dt = protocol.dt_s
+    K, A, M_Y = system.K, system.A, system.M_Y
+    loads = _loads(system, T.shape[1] == 2)
+    F_of = lambda n: loads @ T[n]  # noqa: E731
+    nsteps = T.shape[0]
+    U = np.empty(nsteps)
+    Fo = np.empty(nsteps) if with_force else None
+    snaps = []
+    ops = system.ops
+    coeff = system.energy_coeff
+
+    def record(n, u, w=None):
+        U[n] = obs.strain_energy_pJ(ops, coeff, u)
+        if with_force:
+            Fo[n] = obs.total_force_nN(ops, system.Y, u)
+        if snapshot_every and n % snapshot_every == 0:
+            snaps.append((float(protocol.times_s[n]), u.copy(), None if w is None else w.copy(), T[n].copy()))
+        if progress is not None:
+            progress(n, nsteps)
+
+    static = system.static_solver
+    if law == "elastic":
+        for n in range(nsteps):
+            record(n, -static.solve(F_of(n)))
+        return U, Fo, snaps
+    M, name = step_matrix(law, K, A, M_Y, tau, dt)
+    solver = system.factor(name, lambda: M)
+    if law == "kelvin-voigt":
+        u = -static.solve(F_of(0))
+        record(0, u)
+        for n in range(1, nsteps):
+            u = solver.solve(tau * (K @ u) - dt * F_of(n))
+            record(n, u)
+        return U, Fo, snaps
+    if law == "viscous":
+        u = np.zeros(K.shape[0])
+        f0 = F_of(0)
+        for _ in range(n_run_in):
+            u = solver.solve(tau * (K @ u) - dt * f0)
+        record(0, u)
+        for n in range(1, nsteps):
+            u = solver.solve(tau * (K @ u) - dt * F_of(n))
+            record(n, u)
+        return U, Fo, snaps
+    # maxwell
+    a = tau / (tau + dt)
+    u = np.zeros(K.shape[0])
+    w = np.zeros(K.shape[0])
+    f0 = F_of(0)
+    for _ in range(n_run_in):
+        u_new = solver.solve(-f0 - a * (K @ (w - u)))
+        w = a * (w + u_new - u)
+        u = u_new
+    record(0, u, w)
+    for n in range(1, nsteps):
+        u_new = solver.solve(-F_of(n) - a * (K @ (w - u)))
+        w = a * (w + u_new - u)
+        u = u_new
+        record(n, u, w)
+    return U, Fo, snaps
+
+
+def energy_trace(system: System, law: str, t_grid_s, sigma_back_kPa: float, sigma_act_kPa) -> np.ndarray:
+    """Fast U_s(t) [pJ] on a uniform grid for a global PA stress history (the fit's forward model).
+
+    Solids start from equilibrium at ``t_grid_s[0]``; fluids from rest with the default
+    run-in (3 τ_c) under σ_back. Uses the cached reduced model (no re-assembly, no
+    re-factorization).
+    """
+    t = np.asarray(t_grid_s, dtype=float)
+    law = canonical_law(law)
+    if t.ndim != 1 or t.size < 2:
+        raise InputError("t_grid: needs at least two times")
+    dts = np.diff(t)
+    dt = float(dts[0])
+    if dt <= 0 or np.max(np.abs(dts - dt)) > 1e-9 * max(1.0, abs(dt)):
+        raise InputError("t_grid: must be uniform and increasing")
+    tau = system.model.cell.tau_c
+    h = system.tension_per_kPa
+    T = ((float(sigma_back_kPa) + np.asarray(sigma_act_kPa, dtype=float)) * h)[:, None]
+    n_run_in = int(math.ceil(3.0 * tau / dt - 1e-9)) if law in FLUIDS else 0
+    rm = reduced_model(system, local_pa=False)
+    return rm.energy_pJ(rm.run(law, tau, dt, T, n_run_in))
+
+
+def summarize(tc: TimeCourse) -> dict:
+    """Baseline, peak, time of peak, relative increase, half-return time (keys carry units).
+
+    * baseline: mean U_s over the frames before PA onset (t < t0, at least the first frame);
+    * peak: max U_s at t ≥ t0; relative increase = (peak - baseline) / baseline;
+    * half_return_time_s: first time after the peak at which U_s is back below
+      baseline + (peak - baseline)/2 (None if it never returns within the run).
+    """
+    t, U = tc.time_s, tc.strain_energy_pJ
+    t0 = _onset(tc.protocol.profile)
+    pre = t < t0
+    if not np.any(pre):
+        pre = np.zeros_like(t, dtype=bool)
+        pre[0] = True
+    base = float(np.mean(U[pre]))
+    post = ~pre
+    if np.any(post):
+        i_peak = int(np.flatnonzero(post)[np.argmax(U[post])])
+    else:
+        i_peak = int(np.argmax(U))
+    peak = float(U[i_peak])
+    half = base + 0.5 * (peak - base)
+    after = np.flatnonzero((np.arange(len(t)) > i_peak) & (U <= half))
+    half_t = float(t[after[0]]) if after.size and peak > base else None
+    drift = None
+    if np.sum(pre) >= 2:
+        u_pre = U[pre]
+        drift = float((u_pre[-1] - u_pre[0]) / u_pre[0]) if u_pre[0] != 0 else None
+    out = {
+        "baseline_strain_energy_pJ": base,
+        "peak_strain_energy_pJ": peak,
+        "peak_time_s": float(t[i_peak]),
+        "relative_increase": (peak - base) / base if base > 0 else None,
+        "half_return_time_s": half_t,
+        "half_return_after_peak_s": None if half_t is None else half_t - float(t[i_peak]),
+        "final_strain_energy_pJ": float(U[-1]),
+        "final_over_baseline": float(U[-1] / base) if base > 0 else None,
+        "baseline_drift_relative": drift,
+        "sigma_max_kPa": float(getattr(tc.protocol.profile, "sigma_max_kPa", float(np.max(tc.sigma_act_kPa)))),
+        "sigma_act_peak_on_grid_kPa": float(np.max(tc.sigma_act_kPa)),
+        "backend": tc.backend,
+    }
+    if tc.total_force_nN is not None:
+        F = tc.total_force_nN
+        out["baseline_total_force_nN"] = float(np.mean(F[pre]))
+        out["peak_total_force_nN"] = float(np.max(F[post])) if np.any(post) else float(np.max(F))
+    if tc.protocol.law in FLUIDS:
+        n = tc.info.get("run_in_steps", 0)
+        out["baseline_treatment"] = (
+            f"fluid started at rest (u = 0) with sigma_back switched on {n * tc.protocol.dt_s:g} s before t_start; "
+            "no steady state exists, the baseline drifts (see baseline_drift_relative)"
+        )
+    else:
+        out["baseline_treatment"] = "exact static equilibrium under sigma_back at t_start"
+    return out
+
+
+def _onset(profile) -> float:
+    t0 = getattr(profile, "t0_s", None)
+    if t0 is not None:
+        return float(t0)
+    pulses = getattr(profile, "pulses", None)
+    if pulses:
+        return min(_onset(p) for p in pulses)
+    return 0.0
