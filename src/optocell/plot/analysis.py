@@ -80,23 +80,10 @@ def plot_image_set(result, ax=None, metric: str | None = None):
 
 
 def plot_energy_increase(result, ax=None, metric: str | None = None):
-    """Strip + box plot of a per-cell metric (default the analysis metric) by condition."""
-    ax = _axes(ax)
+    """Strip + box plot of a per-cell energy metric (default the analysis metric) by condition (Fig. S1g)."""
     m = metric or result.metric
-    groups = result.groups(m)
-    names = list(groups)
-    data = [groups[n] for n in names]
-    ax.boxplot(data, positions=range(1, len(names) + 1), widths=0.5, showfliers=False)
-    rng = np.random.default_rng(0)
-    for k, v in enumerate(data, start=1):
-        ax.plot(k + rng.uniform(-0.12, 0.12, len(v)), v, "o", ms=4, alpha=0.7)
-    ax.set_xticks(range(1, len(names) + 1))
-    ax.set_xticklabels(names)
     label = {"increase_pJ": "strain energy increase [pJ]", "relative_increase": "relative increase [-]", "baseline_pJ": "baseline energy [pJ]", "peak_pJ": "peak energy [pJ]"}
-    ax.set_ylabel(label.get(m, m))
-    if result.anova:
-        ax.set_title(f"ANOVA F = {result.anova['F']:.3g}, p = {result.anova['p']:.2g}", fontsize=9)
-    return ax
+    return plot_groups(result.groups(m), label.get(m, m), result.anova if m == result.metric else None, ax=ax)
 
 
 def plot_normalized_curves(result, ax=None):
