@@ -36,7 +36,10 @@ of the stress history, σ_est(t) = sqrt(U(t)/U_unit) - σ_back (exact for the el
 since σ_act acts along the same tensor as σ_back, Section 7; a lagged approximation for the
 viscoelastic ones). Each profile is first fitted to σ_est from several starts (cheap: no forward
 model), and the best distinct candidates (plus a user/preset start) are then polished with the
-full forward model; the lowest cost wins.
+full forward model; the lowest cost wins. For the rectangular profile the cost is piecewise
+constant in the duration between sampling times (nothing in the data says where between two
+frames the stress switched off), so its duration is additionally scanned over the data times
+(± dt/2, σ0 in closed form) before polishing.
 
 Uncertainties: covariance from the Jacobian of the weighted residuals (see :mod:`.stats`),
 standard errors, correlations, σ_max with a delta-method error; RSS, reduced χ², AIC, BIC.
@@ -413,7 +416,7 @@ def fit_photoactivation(curve, forward: Forward, profile: str = "double-sigmoid"
     feats = _stress_features(t - pa, s_est, forward.dt_s)
 
     def proxy_resid(th):
-        return (spec.profile(th, pa)(t) - s_est) / s_err
+        return (sample_profile(spec.profile(th, pa), t, forward.dt_s) - s_est) / s_err
 
     cands = []
     for g in spec.guesses(feats):
@@ -422,6 +425,21 @@ def fit_photoactivation(curve, forward: Forward, profile: str = "double-sigmoid"
             cands.append((float(r.cost), spec.clip(r.x)))
         except Exception as exc:  # pragma: no cover - defensive: a proxy start failing is not fatal
             log.debug("proxy start failed: %s", exc)
+    if name == "rectangular":
+        # the proxy cost is piecewise constant in the duration: scan it over the data times
+        # (σ0 in closed form for each duration), so the edge lands in the right sampling interval
+        w = 1.0 / s_err**2
+        tp = t - pa
+        offsets = forward.dt_s * np.array([-0.5, -0.25, 0.0, 0.25, 0.5])
+        durations = np.unique(np.clip((tp[tp > 0][:, None] + offsets[None, :]).ravel(), spec.lower[1], spec.upper[1]))
+        for D in durations:
+            ind = sample_profile(Rectangular(1.0, float(D), t0_s=pa), t, forward.dt_s)
+            den = float(np.sum(w * ind * ind))
+            if den <= 0:
+                continue
+            s0 = float(np.clip(np.sum(w * ind * s_est) / den, spec.lower[0], spec.upper[0]))
+            th = spec.clip(np.array([s0, D]))
+            cands.append((0.5 * float(np.sum(proxy_resid(th) ** 2)), th))
     cands.sort(key=lambda c: c[0])
     starts: list[tuple[str, np.ndarray]] = []
     for cost, th in cands:
