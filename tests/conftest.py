@@ -1,0 +1,19 @@
+"""Shared test setup: never write the mesh cache to ~/.cache.
+
+``OPTOCELL_CACHE_DIR`` is pointed at a fresh temporary directory for the whole test session
+(one per process, so pytest-xdist workers do not share files) before any test module runs,
+and the directory is removed at the end of the session.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+
+_CACHE_DIR = tempfile.mkdtemp(prefix="optocell-test-cache-")
+os.environ["OPTOCELL_CACHE_DIR"] = _CACHE_DIR
+
+
+def pytest_unconfigure(config):
+    shutil.rmtree(_CACHE_DIR, ignore_errors=True)
