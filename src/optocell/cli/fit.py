@@ -64,7 +64,10 @@ def _settings(args) -> dict:
 
     if args.out is not None and args.out.exists() and not args.out.is_dir():
         raise InputError(f"--out: {str(args.out)!r} exists and is not a folder")
-    pre = presets.get(args.preset) if args.preset else None
+    try:
+        pre = presets.get(args.preset) if args.preset else None
+    except InputError as exc:
+        raise InputError(f"--{exc}") from None
     pattern = args.pattern or (pre["pattern"] if pre else "disc")
     area = args.area or (pre["area_um2"] if pre else 1000.0)
     if pre and args.pattern and args.pattern != pre["pattern"] and args.area is None:
@@ -116,9 +119,10 @@ def run(args) -> int:
         d, u = B.read_decay_profile(args.decay)
         radius = math.sqrt(s["area_um2"] / math.pi) if s["pattern"] == "disc" else None
         decay = B.fit_lp_from_decay(d, u, pattern=s["pattern"], radius_um=radius)
-    lp, lp_se, lp_source = B.resolve_lp(s["lp"], decay)
-    if s["lp"] is None and decay is None:  # pragma: no cover - resolve_lp raises
-        raise InputError("--lp: required")
+    try:
+        lp, lp_se, lp_source = B.resolve_lp(s["lp"], decay)
+    except InputError as exc:
+        raise InputError(f"--{exc}") from None
     try:
         trace = build_trace(s["pattern"], s["area_um2"], lp, s["motor"], mesh_size_um=args.mesh_size)
     except InputError as exc:

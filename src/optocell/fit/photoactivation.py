@@ -268,7 +268,9 @@ class _Param:
 def _stress_features(t_rel: np.ndarray, s: np.ndarray, dt: float) -> dict:
     """Peak, half-rise, half-fall times of an estimated σ_act (times from onset)."""
     post = t_rel >= 0
-    tp, sp = t_rel[post], s[post]
+    tp, sp = t_rel[post], np.nan_to_num(s[post], nan=0.0, posinf=0.0, neginf=0.0)
+    if tp.size == 0:
+        return {"peak": 1e-3, "t_up": 0.0, "t_peak": 0.0, "t_down": dt, "t_end": 2 * dt, "dt": max(dt, 1e-3), "span": 1.0}
     if sp.size >= 3:  # light smoothing against noise
         ss = np.convolve(np.pad(sp, 1, mode="edge"), np.ones(3) / 3.0, mode="valid")
     else:
@@ -276,6 +278,7 @@ def _stress_features(t_rel: np.ndarray, s: np.ndarray, dt: float) -> dict:
     i = int(np.argmax(ss))
     P = float(max(ss[i], 1e-3))
     half = ss >= 0.5 * P
+    half[i] = True
     i_up = int(np.flatnonzero(half)[0])
     after = np.flatnonzero(half[i:])
     i_dn = i + int(after[-1])

@@ -1,0 +1,41 @@
+"""Why l_p needs more than the energy level, and how a displacement decay profile fixes it.
+
+The baseline energy is U_s = σ_back² · U_unit(l_p): for every l_p there is a σ_back that gives
+the measured level, so the baseline alone cannot determine both (``resolve_lp`` refuses). The
+*shape* of the substrate displacement near the cell edge (Fig. S1a-b) does: for the disc it is
+the analytic Eq. 10, |u|(d) ∝ I1((r0 - d)/l_p) / I1(r0/l_p).
+
+    python examples/fit_lp_from_decay.py
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from optocell import analytic
+from optocell.errors import InputError
+from optocell.fit.baseline import fit_lp_from_decay, resolve_lp
+
+
+def main() -> None:
+    area = 1000.0
+    r0 = analytic.radius_from_area(area)
+    # same energy level from two very different (l_p, σ_back) pairs
+    for lp in (3.75, 8.0):
+        sb = 3.91 * np.sqrt(analytic.strain_energy_pJ(r0, 3.75, 1.0) / analytic.strain_energy_pJ(r0, lp, 1.0))
+        print(f"l_p = {lp:5.2f} µm, sigma_back = {sb:5.2f} kPa -> U_s = {analytic.strain_energy_pJ(r0, lp, sb):.4f} pJ")
+    try:
+        resolve_lp(None, None)
+    except InputError as exc:
+        print(f"InputError: {exc}")
+    d = np.linspace(0.0, 12.0, 25)
+    rng = np.random.default_rng(0)
+    u = np.abs(analytic.displacement(r0 - d, r0, 3.75, 3.91)) * (1 + 0.02 * rng.standard_normal(d.size))
+    fit = fit_lp_from_decay(d, u, pattern="disc", radius_um=r0)
+    print(f"decay-profile fit (Bessel, Eq. 10): l_p = {fit.lp_um:.3f} ± {fit.lp_stderr_um:.3f} µm (truth 3.75 µm)")
+    expo = fit_lp_from_decay(d, u, pattern="disc", radius_um=r0, method="exponential")
+    print(f"exponential decay (Fig. S1a dotted lines): l_p = {expo.lp_um:.3f} ± {expo.lp_stderr_um:.3f} µm")
+
+
+if __name__ == "__main__":
+    main()
