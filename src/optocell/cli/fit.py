@@ -14,7 +14,9 @@ fit.json (parameters with units and standard errors, statistics, data sha256, so
 versions), fit.csv (data, model, residual), fit.png; with --select also selection.csv and
 selection.png. --json prints one JSON object: sigma_back_kPa, sigma0_kPa, sigma_max_kPa,
 t_act_s, t_rel_s, tau_act_s, tau_rel_s, stderr {same keys} (null where the profile has no such
-parameter), and with --select ``ranking`` [{model, profile, aic}] best first.
+parameter, and a stderr of null where it is infinite, i.e. the parameter is not identifiable),
+plus model, profile, lp_um, statistics and warnings; with --select also ``ranking``
+[{model, profile, aic}] best first and ``excluded`` (the viscous fluid, with the reason).
 """
 
 from __future__ import annotations
