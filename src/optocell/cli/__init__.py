@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
 import sys
 
 from ..errors import InputError
@@ -67,6 +68,12 @@ def main(argv=None) -> int:
     except InputError as exc:
         print(f"optocell {args.command}: error: {exc}", file=sys.stderr)
         return 1
+    except BrokenPipeError:  # e.g. `optocell ... --json | head`
+        try:
+            sys.stdout = open(os.devnull, "w")
+        except OSError:
+            pass
+        return 0
     except KeyboardInterrupt:
         print("optocell: interrupted", file=sys.stderr)
         return 2

@@ -1,0 +1,129 @@
+"""``optocell simulate``: U_s(t) before, during and after photoactivation (Sections 2, 7)."""
+
+from __future__ import annotations
+
+import logging
+import platform
+from pathlib import Path
+
+from ..errors import InputError
+from . import options
+from .common import print_json, print_table
+
+log = logging.getLogger(__name__)
+
+
+def register(sub):
+    p = sub.add_parser("simulate", help="time course U_s(t) under photoactivation (4 laws, 3 profiles, pulses, local PA)")
+    p.add_argument("config", nargs="?", default=None, help="optional TOML config ([simulate] table, see `optocell init`)")
+    p.add_argument("--preset", default=None, help="paper parameter set (Tables 2-4), e.g. disc1000, hazard, disc-pulse-50ms")
+    options.add_options(p, "simulate")
+    p.add_argument("--out", default=None, help="write energy.csv, summary.json, energy.png (and fields.xdmf) here")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def resolve_values(args) -> dict:
+    cfg = options.read_config(args.config, "simulate") if args.config else {}
+    preset_name = args.preset or cfg.pop("preset", None)
+    preset = None
+    if preset_name:
+        from ..fit import presets
+
+        preset = dict(presets.get(preset_name))
+        preset["model"] = preset.get("model", "kelvin-voigt")
+    return options.resolve(args, "simulate", preset, cfg), preset_name
+
+
+def build(v: dict):
+    from ..system import build_system
+    from ..timecourse import Protocol
+    from .build import build_model, build_motor, build_pa_region, build_pattern, build_profile
+
+    model = build_model(v)
+    pattern = build_pattern(v)
+    motor = build_motor(v, pattern)
+    profile = build_profile(v)
+    pa = build_pa_region(v)
+    if v["fields_every"] < 1:
+        raise InputError(f"--fields-every: must be ≥ 1, got {v['fields_every']}")
+    protocol = Protocol(v["sigma_back"], profile, v["model"], v["t_start"], v["t_end"], v["dt"], v["run_in"])
+    system = build_system(pattern, model, motor, v["mesh_size"], pa_region=pa)
+    return system, protocol
+
+
+def run(args) -> int:
+    from ..timecourse import simulate
+
+    v, preset_name = resolve_values(args)
+    system, protocol = build(v)
+    progress = None
+    bar = None
+    if v["backend"] == "full" and not args.no_progress and not args.json:
+        from tqdm import tqdm
+
+        bar = tqdm(total=protocol.n_steps + 1, unit="step", desc="simulate", leave=False)
+        progress = lambda n, N: bar.update(1)  # noqa: E731
+    try:
+        tc = simulate(system, protocol, backend=v["backend"], with_force=True,
+                      snapshot_every=v["fields_every"] if v["fields"] else 0, progress=progress)
+    finally:
+        if bar is not None:
+            bar.close()
+    summary = tc.summary()
+    summary["inputs"] = {options.BY_DEST[k].key: val for k, val in v.items() if k in options.BY_DEST}
+    summary["inputs"]["preset"] = preset_name
+    summary["model"] = system.model.describe()
+    summary["system"] = system.describe()
+    summary["protocol"] = protocol.describe()
+    summary["numerics"] = {k: val for k, val in tc.info.items()}
+    summary["software"] = software_versions()
+    if args.out:
+        from ..io.atomic import staged_dir
+
+        with staged_dir(args.out) as tmp:
+            write_outputs(tmp, system, tc, summary, v)
+    if args.json:
+        print_json(summary)
+    else:
+        keys = ("baseline_strain_energy_pJ", "peak_strain_energy_pJ", "peak_time_s", "relative_increase",
+                "half_return_time_s", "sigma_max_kPa", "backend")
+        print_table({k: summary[k] for k in keys})
+    return 0
+
+
+def write_outputs(out: Path, system, tc, summary, v) -> None:
+    from ..io.atomic import write_csv, write_json
+    from ..plot.timecourse import energy_figure
+
+    write_csv(out / "energy.csv", {
+        "time_s": tc.time_s,
+        "sigma_act_kPa": tc.sigma_act_kPa,
+        "strain_energy_pJ": tc.strain_energy_pJ,
+        "total_force_nN": tc.total_force_nN,
+    })
+    write_json(out / "summary.json", summary)
+    energy_figure(tc, out / "energy.png")
+    if v["fields"]:
+        from ..io.fields import write_time_series
+
+        write_time_series(out / "fields.xdmf", system, tc.snapshots)
+
+
+def software_versions() -> dict:
+    import numpy
+    import scipy
+
+    from .. import __version__
+    from ..linalg import available_backends
+
+    d = {"optocell": __version__, "python": platform.python_version(), "numpy": numpy.__version__, "scipy": scipy.__version__,
+         "linear_solver": available_backends()[0]}
+    for mod in ("skfem", "gmsh", "meshio"):
+        try:
+            m = __import__(mod)
+            d[mod] = getattr(m, "__version__", "?")
+        except ImportError:
+            d[mod] = None
+    return d

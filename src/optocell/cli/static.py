@@ -1,0 +1,81 @@
+"""``optocell static``: equilibrium of the contractile layer on a micropattern (Sections 2-6)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from . import options
+from .common import print_json, print_table
+
+
+def register(sub):
+    p = sub.add_parser("static", help="static FE solve on a micropattern: U_s, F_tot, fields (Eqs. 1, 9, 27)")
+    p.add_argument("config", nargs="?", default=None, help="optional TOML config ([static] table); flags override it")
+    options.add_options(p, "static")
+    p.add_argument("--out", default=None, help="write summary.json, fields.xdmf, static.png, radial.csv here")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def solve_from_values(v: dict):
+    """Build and solve the static problem from resolved option values → (result, summary dict)."""
+    from .. import analytic, scaling
+    from ..static import solve_static
+    from ..system import build_system
+    from .build import build_model, build_motor, build_pattern
+
+    model = build_model(v)
+    pattern = build_pattern(v)
+    motor = build_motor(v, pattern)
+    system = build_system(pattern, model, motor, v["mesh_size"])
+    res = solve_static(system, v["sigma_back"])
+    d = res.summary()
+    if pattern.kind == "disc":
+        R = pattern.param("R_um")
+        if motor.label == "isotropic":
+            ua = analytic.strain_energy_pJ(R, model.penetration_length, v["sigma_back"], model.cell, model.substrate)
+            d["analytic_strain_energy_pJ"] = ua
+            d["relative_error_vs_analytic"] = (res.strain_energy_pJ - ua) / ua if ua else None
+    if pattern.kind == "hazard":
+        d.update(scaling.effective_boundary(pattern.param("R_um")))
+        # Section 10: the same cell parameters on the disc with the disc default motor (Eq. 30)
+        from ..patterns import disc
+
+        ref = solve_static(build_system(disc(pattern.param("area_um2")), model, "y", v["mesh_size"]), v["sigma_back"])
+        d["disc_y_strain_energy_pJ"] = ref.strain_energy_pJ
+        d["strain_energy_ratio_to_disc_y"] = res.strain_energy_pJ / ref.strain_energy_pJ
+    return res, d
+
+
+def run(args) -> int:
+    cfg = options.read_config(args.config, "static") if args.config else None
+    preset = None
+    v = options.resolve(args, "static", preset, cfg)
+    res, d = solve_from_values(v)
+    if args.out:
+        from ..io.atomic import staged_dir
+
+        with staged_dir(args.out) as tmp:
+            write_outputs(tmp, res, d)
+    if args.json:
+        print_json(d)
+    else:
+        print_table({k: d[k] for k in ("pattern", "motor", "strain_energy_pJ", "total_force_nN", "adhesive_area_um2", "n_dofs", "mesh_size_um") if k in d})
+    return 0
+
+
+def write_outputs(out: Path, res, d: dict) -> None:
+    import numpy as np
+
+    from ..io.atomic import write_csv, write_json
+    from ..io.fields import write_static
+    from ..plot.static import static_figure
+
+    write_json(out / "summary.json", d)
+    write_static(out / "fields.xdmf", res)
+    static_figure(res, out / "static.png")
+    R = math.sqrt(res.system.mesh.cell_area_um2 / math.pi)
+    r = np.linspace(0.0, 0.999 * R, 200)
+    u = res.displacement_at(np.stack([r, 0 * r]))
+    write_csv(out / "radial.csv", {"r_um": r, "ux_um": u[0], "uy_um": u[1]})

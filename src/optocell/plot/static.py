@@ -1,0 +1,118 @@
+"""Figures of the static model: Fig. 1 (analytic curves), Fig. 2 (FE maps and u_r(r))."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .common import axes_or_new, plt
+
+
+def _tri(mesh):
+    import matplotlib.tri as mtri
+
+    return mtri.Triangulation(mesh.points[:, 0], mesh.points[:, 1], mesh.triangles)
+
+
+def _outline(ax, mesh):
+    # draw adhesive-region edges lightly
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [µm]")
+    ax.set_ylabel("y [µm]")
+
+
+def displacement_map(result, ax=None):
+    """|u| with arrows (Fig. 2b)."""
+    ax = axes_or_new(ax)
+    mesh = result.system.mesh
+    U = result.displacement_vertices()
+    tpc = ax.tripcolor(_tri(mesh), np.linalg.norm(U, axis=1), shading="gouraud", cmap="viridis")
+    plt().colorbar(tpc, ax=ax, label="|u| [µm]")
+    step = max(1, len(U) // 250)
+    ax.quiver(mesh.points[::step, 0], mesh.points[::step, 1], U[::step, 0], U[::step, 1], color="w", scale_units="xy", angles="xy", width=0.003)
+    ax.set_title("displacement")
+    _outline(ax, mesh)
+    return ax
+
+
+def stress_map(result, ax=None):
+    """Mean total 2D stress (σxx + σyy)/2 per element [kPa·µm] (Fig. 2c)."""
+    ax = axes_or_new(ax)
+    mesh = result.system.mesh
+    S = result.stress_elements_nN_per_um()
+    tpc = ax.tripcolor(_tri(mesh), facecolors=0.5 * (S[:, 0, 0] + S[:, 1, 1]), cmap="magma")
+    plt().colorbar(tpc, ax=ax, label="(σxx+σyy)/2 [nN/µm]")
+    ax.set_title("total stress")
+    _outline(ax, mesh)
+    return ax
+
+
+def traction_map(result, ax=None):
+    """|T| = Y|u| on the adhesive region [kPa] (Fig. 2d)."""
+    ax = axes_or_new(ax)
+    mesh = result.system.mesh
+    T = result.traction_vertices_kPa()
+    tpc = ax.tripcolor(_tri(mesh), np.linalg.norm(T, axis=1), shading="gouraud", cmap="inferno")
+    plt().colorbar(tpc, ax=ax, label="|T| [kPa]")
+    ax.set_title("traction")
+    _outline(ax, mesh)
+    return ax
+
+
+def radial_profile(result, ax=None, n: int = 200):
+    """u_r(r) from FE along the +x and +y radii vs the analytic disc (Fig. 2a)."""
+    from .. import analytic
+
+    ax = axes_or_new(ax)
+    sysm = result.system
+    R = sysm.pattern.param("R_um") or np.sqrt(sysm.mesh.cell_area_um2 / np.pi)
+    r = np.linspace(0.0, R * 0.999, n)
+    for ang, style in ((0.0, "o"), (90.0, "s")):
+        xy = np.stack([r * np.cos(np.radians(ang)), r * np.sin(np.radians(ang))])
+        u = result.displacement_at(xy)
+        ur = u[0] * np.cos(np.radians(ang)) + u[1] * np.sin(np.radians(ang))
+        ax.plot(r[::8], ur[::8], style, ms=3, mfc="none", label=f"FE, φ = {ang:g}°")
+    lp = sysm.model.penetration_length
+    if sysm.pattern.kind == "disc" and sysm.ops.motor.label == "isotropic":
+        ax.plot(r, analytic.displacement(r, R, lp, result.sigma_kPa, sysm.model.cell), "k-", lw=1, label="analytic (Eq. 10, isotropic)")
+    ax.set_xlabel("r [µm]")
+    ax.set_ylabel("u_r [µm]")
+    ax.legend(frameon=False)
+    return ax
+
+
+def static_figure(result, path=None):
+    """Fig. 2-like panel: u_r(r), displacement, stress, traction; saved when ``path`` given."""
+    fig, axs = plt().subplots(1, 4, figsize=(19, 4.3))
+    radial_profile(result, axs[0])
+    displacement_map(result, axs[1])
+    stress_map(result, axs[2])
+    traction_map(result, axs[3])
+    fig.tight_layout()
+    if path is not None:
+        from .common import save
+
+        save(fig, path)
+    return axs
+
+
+def analytic_curves(nu: float = 0.5, x_mark=None, axes=None):
+    """Fig. 1: ζ(x) (∝ U_s) and β(x) (∝ F_tot) vs x = r0/l_p with both asymptotes."""
+    from .. import analytic
+
+    if axes is None:
+        _, axes = plt().subplots(1, 2, figsize=(10, 4))
+    x = np.logspace(-2, 2, 300)
+    for ax, f, small, large, lab in (
+        (axes[0], analytic.zeta, analytic.zeta_small, analytic.zeta_large, "ζ = 2 Y_s U_s / (π (σ h_c)²)"),
+        (axes[1], analytic.beta, analytic.beta_small, analytic.beta_large, "β = F_tot / (2π σ h_c l_p)"),
+    ):
+        ax.loglog(x, f(x, nu), "k-", label="exact (Eqs. 12, 14)")
+        ax.loglog(x, small(x, nu), "b--", label="r0 ≪ l_p (Eqs. 16-19)")
+        ax.loglog(x, large(x, nu), "r--", label="r0 ≫ l_p (Eqs. 23-26)")
+        if x_mark is not None:
+            ax.axvline(x_mark, color="0.6", lw=0.8)
+        ax.set_ylim(1e-8, 2e2)
+        ax.set_xlabel("r0 / l_p")
+        ax.set_ylabel(lab)
+        ax.legend(frameon=False, fontsize=8)
+    return axes

@@ -1,0 +1,46 @@
+"""Scaling estimates of Section 9 and the effective-boundary argument of Section 10.
+
+Section 9 (large-disc limit, Eqs. 35-37), evaluated with the model's parameters:
+
+* σ_back ≈ F_tot / (2π r0 h_c) for a typical total force F_tot (1 µN);
+* l_p = (E_c h_c / (Y (1-ν_c²)))^{1/2} with Y from the substrate and adhesion in series;
+* U_s ≈ π (σ h_c)² r0 / (2 Y_s l_p).
+
+The supplement quotes "≈ 10 kPa", "≈ 1 µm" and "≈ 1 pJ". With Table 1 and Section 8's Y_s, Y_a the
+first comes out ≈ 9 kPa for a 1000 µm² cell, but l_p from Y_s and Y_a in series is ≈ 7 µm, not
+≈ 1 µm (1 µm would need Y ≈ 13 nN/µm³, i.e. ~40× Y_s); this module reports what the formulas give.
+
+Section 10: the hazard's "effective boundary" B = (3π/2 + 3) r0 against the disc circumference
+2π r0 gives B/(2π r0) = 1.2275, to be compared with U_s^hazard / U_s^disc from the FE model.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .params import FJ_PER_PJ, Model
+
+
+def section9(model: Model, area_um2: float = 1000.0, total_force_nN: float = 1000.0, sigma_kPa: float | None = None) -> dict:
+    r0 = math.sqrt(area_um2 / math.pi)
+    h = model.cell.h_c
+    sigma_est = total_force_nN / (2 * math.pi * r0 * h)
+    Y_series = 1.0 / (1.0 / model.Y_s + 1.0 / model.adhesion.Y_a)
+    lp_series = math.sqrt(model.cell.plane_modulus / Y_series)
+    s = sigma_est if sigma_kPa is None else sigma_kPa
+    lp = model.penetration_length
+    U = math.pi * (s * h) ** 2 * r0 / (2 * model.Y_s * lp) / FJ_PER_PJ
+    return {
+        "radius_um": r0,
+        "assumed_total_force_nN": total_force_nN,
+        "sigma_back_estimate_kPa": sigma_est,
+        "lp_from_substrate_and_adhesion_um": lp_series,
+        "strain_energy_estimate_pJ": U,
+        "strain_energy_estimate_inputs": {"sigma_kPa": s, "lp_um": lp},
+        "supplement_quotes": {"sigma_back_kPa": 10.0, "lp_um": 1.0, "strain_energy_pJ": 1.0},
+    }
+
+
+def effective_boundary(R_um: float) -> dict:
+    B = (1.5 * math.pi + 3.0) * R_um
+    return {"effective_boundary_um": B, "disc_circumference_um": 2 * math.pi * R_um, "effective_boundary_ratio": B / (2 * math.pi * R_um)}
