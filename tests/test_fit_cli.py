@@ -160,3 +160,26 @@ def test_subprocess_exit_code(data_csv, tmp_path):
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 1
     assert p.stderr.count("\n") == 1 and "steady state" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_long_table_through_the_cli(capsys, tmp_path):
+    """A per-cell long table: population mean ± std is built and fitted."""
+    from optocell.fit.photoactivation import sample_profile
+
+    tr = real_trace(mesh_size_um=2.0, area_um2=500.0)
+    tg = np.linspace(-100.0, 900.0, 1001)
+    t = np.arange(-100.0, 901.0, 10.0)
+    rng = np.random.default_rng(0)
+    rows = ["cell_id,condition,time_s,strain_energy_pJ,pa_time_s"]
+    for k in range(5):
+        sb = 2.23 * (1 + 0.05 * rng.standard_normal())
+        U = np.interp(t, tg, tr("kelvin-voigt", tg, sb, sample_profile(TRUTH, tg, 1.0)))
+        U *= 1 + 0.03 * rng.standard_normal(t.size)
+        rows += [f"cell{k},disc,{a},{b},0" for a, b in zip(t, U)]
+    p = tmp_path / "cells.csv"
+    p.write_text("\n".join(rows))
+    code, out, err = _run(capsys, ["fit", str(p), *BASE, "--lp", "2.65", "--json"])
+    assert code == 0, err
+    res = json.loads(out)
+    assert abs(res["sigma_back_kPa"] - 2.23) < 0.15
+    assert abs(res["sigma_max_kPa"] - TRUTH.sigma_max_kPa) < 0.2

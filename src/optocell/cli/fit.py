@@ -107,8 +107,6 @@ def _motor_spec(text):
 
 
 def run(args) -> int:
-    import numpy as np
-
     from ..fit import baseline as B
     from ..fit.data import read_curve
     from ..fit.photoactivation import build_trace, fit_curve
@@ -181,8 +179,7 @@ def _write_outputs(args, s, curve, fit, selection, lp, lp_se, lp_source, decay, 
     """Build every output in memory first, then write each file atomically."""
     import numpy as np
 
-    from ..io.atomic import write_csv, write_json, write_text
-    from ..io.atomic import atomic_path
+    from ..io.atomic import atomic_path, write_csv, write_json
 
     doc = {
         "command": "fit",

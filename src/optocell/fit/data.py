@@ -28,7 +28,6 @@ import csv
 import io
 import logging
 import math
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Optional

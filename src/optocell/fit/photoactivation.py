@@ -18,15 +18,10 @@ bounds) of all data points, r_i = (U_model - U_data)/s_i (s_i from the curve's s
 σ_back is taken from the baseline fit (the paper's two-stage procedure; ``free_background=True``
 fits it jointly). Parameters and bounds (T = data span after PA, dt = simulation step):
 
-=================  =======================================  ======================
-profile            parameters                               bounds
-=================  =======================================  ======================
-rectangular        σ0, t_act (duration)                     σ0 ∈ [0, 10σ_back+1],
-exponential        σ0, t_act (duration), τ_act, τ_rel       t_act ∈ [dt, T]
-double-sigmoid     σ0, t_act, t_rel (centres), τ_act, τ_rel τ ∈ [dt/5, T] (τ_rel
-=================  =======================================  ≤ 2T); t_rel - t_act
-                                                            ∈ [dt, 2T]
-=================  =======================================  ======================
+* rectangular: σ0 ∈ [0, 10 σ_back + 1] kPa, duration t_act ∈ [dt, T];
+* exponential: σ0 as above, duration t_act ∈ [dt, T], τ_act ∈ [dt/5, T], τ_rel ∈ [dt/5, 2T];
+* double-sigmoid: σ0 as above, centre t_act ∈ [0, T], t_rel - t_act ∈ [dt, 2T],
+  τ_act ∈ [dt/5, T], τ_rel ∈ [dt/5, 2T].
 
 For the double sigmoid the optimizer works with Δ = t_rel - t_act > 0 (so t_rel > t_act holds
 by construction); covariances are transformed back to t_rel exactly (linear map).
@@ -53,12 +48,11 @@ import logging
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Callable, Mapping, Optional, Sequence
+from typing import Callable, Mapping, Optional
 
 import numpy as np
 
-from ..activation import (DoubleSigmoid, Exponential, NoActivation, PulseTrain, Rectangular, PROFILE_NAMES,
-                          make_profile, param_names)
+from ..activation import NoActivation, PROFILE_NAMES, PulseTrain, Rectangular, make_profile, param_names
 from ..errors import InputError
 from . import stats
 
