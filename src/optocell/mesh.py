@@ -74,7 +74,7 @@ class Mesh:
     @property
     def areas(self) -> np.ndarray:
         p = self.points[self.triangles]
-        return 0.5 * np.abs(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]))
+        return 0.5 * np.abs(_cross2(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]))
 
     @property
     def cell_area_um2(self) -> float:
@@ -92,6 +92,11 @@ class Mesh:
 
 
 # --------------------------------------------------------------------------------------
+
+
+def _cross2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """z-component of the cross product of 2D vectors (rows)."""
+    return a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
 
 
 def _cache_dir() -> Optional[Path]:
@@ -223,7 +228,7 @@ def _gmsh_triangulate(pattern: Pattern, h: float, pa_region) -> tuple[np.ndarray
     pts = pts[used2]
     # counter-clockwise orientation
     p = pts[tri]
-    sgn = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    sgn = _cross2(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
     tri[sgn < 0] = tri[sgn < 0][:, [0, 2, 1]]
     log.info("meshed %s: %d vertices, %d triangles (h = %g µm)", pattern.name, len(pts), len(tri), h)
     return np.ascontiguousarray(pts), np.ascontiguousarray(tri)

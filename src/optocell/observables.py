@@ -57,7 +57,7 @@ def stress_per_element(ops, lam: float, mu: float, u: np.ndarray, tension_nN_per
     eps = 0.5 * (g + np.swapaxes(g, 0, 1))
     tr = eps[0, 0] + eps[1, 1]
     sig = 2.0 * mu * eps + lam * tr[None, None] * np.eye(2)[:, :, None, None]
-    xq = basis.global_coordinates().value
+    xq = np.asarray(basis.global_coordinates())
     nel, nq = xq.shape[1:]
     region = np.repeat(ops.mesh.motor_region[:, None], nq, axis=1).ravel()
     N = ops.motor.tensors_at(xq.reshape(2, -1), region).reshape(2, 2, nel, nq)

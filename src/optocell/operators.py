@@ -57,7 +57,7 @@ class Operators:
         nel, nq = b.dx.shape
         rows, cols, vals = [], [], []
         for j in range(b.Nbfun):
-            val = b.basis[j][0].value  # (2, nel, nq)
+            val = np.asarray(b.basis[j][0])  # (2, nel, nq)
             dofs = b.element_dofs[j]  # (nel,)
             for c in range(2):
                 v = val[c]
@@ -102,7 +102,7 @@ def assemble(mesh: Mesh, motor: MotorField) -> Operators:
     K_lam = asm(a_lam, basis).tocsr()
     K_mu = asm(a_mu, basis).tocsr()
     M_adh = asm(a_mass, basis_adh).tocsr()
-    xq = basis.global_coordinates().value  # (2, nel, nq)
+    xq = np.asarray(basis.global_coordinates())  # (2, nel, nq)
     nel, nq = xq.shape[1:]
     region = np.repeat(mesh.motor_region[:, None], nq, axis=1).ravel()
     N = motor.tensors_at(xq.reshape(2, -1), region).reshape(2, 2, nel, nq)

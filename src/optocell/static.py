@@ -36,8 +36,9 @@ class StaticResult:
 
     def displacement_at(self, xy: np.ndarray) -> np.ndarray:
         """Displacement (2, n) at arbitrary points (2, n) inside the cell [µm]."""
-        P = self.system.ops.basis.probes(np.asarray(xy, dtype=float))
-        return (P @ self.u).reshape(2, -1) if P.shape[0] == 2 * np.shape(xy)[1] else _probe_vector(self.system, xy, self.u)
+        xy = np.asarray(xy, dtype=float)
+        P = self.system.ops.basis.probes(xy)  # (2n, ndofs): x components of all points, then y
+        return (P @ self.u).reshape(2, xy.shape[1])
 
     def summary(self) -> dict:
         d = {
@@ -50,26 +51,6 @@ class StaticResult:
         d.update(self.system.describe())
         d.update(self.system.model.describe())
         return d
-
-
-def _probe_vector(system, xy, u):
-    from skfem import Basis, ElementTriP2
-
-    # probe each component with the scalar P2 basis on the same mesh
-    sb = system.cached("scalar_basis", lambda: Basis(system.mesh.skfem, ElementTriP2()))
-    P = sb.probes(np.asarray(xy, dtype=float))
-    nodal = system.ops.basis.nodal_dofs
-    ux = u[system.ops.basis.element_dofs[0::2].T.ravel()] if False else None  # noqa: F841 (kept simple below)
-    comp = _component_dofs(system)
-    return np.stack([P @ u[comp[0]], P @ u[comp[1]]])
-
-
-def _component_dofs(system):
-    def build():
-        b = system.ops.basis
-        return b.split_indices()
-
-    return system.cached("component_dofs", build)
 
 
 def unit_displacement(system: System) -> np.ndarray:
