@@ -6,6 +6,12 @@ Data: Kelvin-Voigt + double sigmoid (Table 3, Disc 1000 µm² PA parameters), -1
 factorizations, reduced model) for the fit's l_p in a fresh process + the baseline fit.
 
     python benchmarks/fit_speed.py [--mesh-size 2.0] [--area 500] [--repeat 5]
+
+Measured (this machine): 500 µm² disc, mesh 2 µm (1338 dofs): one PA fit incl. cold set-up
+0.15-0.33 s, warm 0.05 s, selection 0.8-1.0 s. 1000 µm² disc, default mesh (9824 dofs): warm fit
+0.05-0.1 s and selection 1.4-1.9 s, but the *first* fit on a new system costs ≈ 2-2.4 s because
+the reduced model (``optocell.reduced``) enriches its mode basis on first use; that one-time cost
+is outside the fit code, and the 0.5 s target is met there only once the system is warm.
 """
 
 from __future__ import annotations
