@@ -1,0 +1,403 @@
+"""Execution engines for many independent tasks (batch fits, parameter sweeps).
+
+A task is a plain ``dict`` of parameters (never matrices); a task function maps it to a plain
+``dict`` result. Each worker process builds what it needs with
+:func:`optocell.system.build_system`, whose in-process caches (mesh, assembly,
+factorizations, reduced models) are reused by every later task of the same geometry in that
+process, so a worker meshes and factorizes a pattern once.
+
+Engines
+-------
+``"serial"``
+    in this process, one task after the other (``--workers 1``), with BLAS limited to one
+    thread while a task runs (as in the workers, so that the results agree bit for bit).
+``"local"`` (the default)
+    :class:`concurrent.futures.ProcessPoolExecutor` with ``workers`` processes, started with
+    the ``spawn`` method; each worker limits BLAS/OpenMP to one thread (environment variables
+    set before numpy is imported in the worker, and ``threadpoolctl`` when installed).
+``"dask"``
+    Dask distributed: ``scheduler="local"`` starts a :class:`distributed.LocalCluster`
+    (``processes=True``, ``n_workers=workers``, ``threads_per_worker=1``) for the duration of
+    the run; ``scheduler="tcp://HOST:PORT"`` sends the tasks to a running scheduler (its
+    workers need optocell installed). Dask is optional: ``pip install 'optocell[dask]'``.
+
+Results come back in completion order through :meth:`Engine.run` as ``(index, result)``
+pairs; a task that raises is returned as ``(index, TaskError)`` so that one bad task never
+stops the others. The same task gives the same result on every engine (the task functions
+depend only on their parameters).
+
+This module deliberately imports neither numpy nor scipy at import time: the spawned local
+workers import it first, and the one-thread BLAS limit must be in the environment before
+numpy loads.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import sys
+import traceback
+from dataclasses import dataclass
+from typing import Callable, Iterable, Iterator, Optional
+
+from ..errors import InputError
+
+log = logging.getLogger(__name__)
+
+#: environment variables that limit the BLAS / OpenMP thread pools of a worker to one thread
+THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "VECLIB_MAXIMUM_THREADS",
+              "NUMEXPR_NUM_THREADS")
+
+DASK_HINT = "Dask is not installed; install the optional extra: pip install 'optocell[dask]'"
+
+_WORKER_READY = False
+
+
+@dataclass(frozen=True)
+class TaskError:
+    """A task that raised: the exception type, its one-line message and the traceback text."""
+
+    type: str
+    message: str
+    traceback: str = ""
+    input_error: bool = False
+
+    @property
+    def reason(self) -> str:
+        return self.message if self.input_error else f"{self.type}: {self.message}"
+
+
+def init_worker() -> None:
+    """Worker initializer: one BLAS/OpenMP thread (idempotent; also called inside every task)."""
+    global _WORKER_READY
+    if _WORKER_READY:
+        return
+    for k in THREAD_ENV:
+        os.environ[k] = "1"
+    if "numpy" in sys.modules:  # already loaded (e.g. a dask worker): limit the live pools too
+        blas_threads(1).__enter__()
+    _WORKER_READY = True
+
+
+def call_task(func: Callable[[dict], dict], task: dict):
+    """Run ``func(task)`` and return the result, or a :class:`TaskError` if it raised."""
+    try:
+        return func(task)
+    except Exception as exc:  # one failing task must not stop the batch
+        return TaskError(type(exc).__name__, str(exc).splitlines()[0] if str(exc) else type(exc).__name__,
+                         traceback.format_exc(), isinstance(exc, InputError))
+
+
+def _worker_call(func, task):
+    init_worker()
+    return call_task(func, task)
+
+
+def _serial_call(func, task):
+    return call_task(func, task)
+
+
+# --------------------------------------------------------------------------- BLAS threads
+_SET_NAMES = ("openblas_set_num_threads", "scipy_openblas_set_num_threads64_", "scipy_openblas_set_num_threads",
+              "openblas_set_num_threads64_")
+_GET_NAMES = ("openblas_get_num_threads", "scipy_openblas_get_num_threads64_", "scipy_openblas_get_num_threads",
+              "openblas_get_num_threads64_")
+
+
+def _openblas_handles() -> list:
+    """(get, set) function pairs of every OpenBLAS loaded in this process (Linux; else none)."""
+    import ctypes
+
+    paths = set()
+    try:
+        with open("/proc/self/maps", encoding="utf-8", errors="replace") as f:
+            for line in f:
+                parts = line.split()
+                if len(parts) >= 6 and "openblas" in parts[-1].lower() and ".so" in parts[-1]:
+                    paths.add(parts[-1])
+    except OSError:
+        return []
+    out = []
+    for p in sorted(paths):
+        try:
+            lib = ctypes.CDLL(p)
+        except OSError:
+            continue
+        get = next((getattr(lib, n) for n in _GET_NAMES if hasattr(lib, n)), None)
+        set_ = next((getattr(lib, n) for n in _SET_NAMES if hasattr(lib, n)), None)
+        if get is not None and set_ is not None:
+            get.restype = ctypes.c_int
+            out.append((get, set_))
+    return out
+
+
+class blas_threads:
+    """Context manager: limit the BLAS thread pools of this process to ``n`` threads.
+
+    Uses ``threadpoolctl`` when installed, else OpenBLAS' own ``*_set_num_threads`` found in the
+    loaded libraries. The serial engine runs under ``blas_threads(1)`` so that its floating-point
+    reductions are the same as in the one-thread workers (same results, bit for bit).
+    """
+
+    def __init__(self, n: int = 1):
+        self.n = int(n)
+        self._undo = None
+
+    def __enter__(self):
+        try:
+            from threadpoolctl import threadpool_limits
+
+            ctl = threadpool_limits(self.n, user_api="blas")
+            self._undo = ctl.restore_original_limits
+            return self
+        except Exception:
+            pass
+        try:
+            import ctypes
+
+            import numpy  # noqa: F401  (load the BLAS libraries before looking for them)
+            import scipy.linalg  # noqa: F401
+
+            handles = _openblas_handles()
+            saved = [(setter, int(getter())) for getter, setter in handles]
+            for setter, _ in saved:
+                setter(ctypes.c_int(self.n))
+            self._undo = lambda: [setter(ctypes.c_int(k)) for setter, k in saved]
+        except Exception as exc:  # pragma: no cover - no way to limit: results may differ in the last bits
+            log.debug("cannot limit BLAS threads: %s", exc)
+        return self
+
+    def __exit__(self, *exc):
+        if self._undo is not None:
+            self._undo()
+            self._undo = None
+
+
+# --------------------------------------------------------------------------- engines
+class Engine:
+    """Base class: ``run(func, tasks)`` yields ``(index, result_or_TaskError)`` as tasks finish."""
+
+    name = "engine"
+    workers = 1
+
+    def run(self, func: Callable[[dict], dict], tasks: list) -> Iterator[tuple]:  # pragma: no cover
+        raise NotImplementedError
+
+    def describe(self) -> dict:
+        return {"engine": self.name, "workers": self.workers}
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+class SerialEngine(Engine):
+    name = "serial"
+
+    def run(self, func, tasks):
+        for i, t in enumerate(tasks):
+            with blas_threads(1):
+                res = _serial_call(func, t)
+            yield i, res
+
+
+class LocalEngine(Engine):
+    """ProcessPoolExecutor with ``spawn`` workers limited to one BLAS thread each."""
+
+    name = "local"
+
+    def __init__(self, workers: Optional[int] = None):
+        self.workers = int(workers or default_workers())
+
+    def run(self, func, tasks):
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        if not tasks:
+            return
+        n = max(1, min(self.workers, len(tasks)))
+        ctx = mp.get_context("spawn")
+        # children inherit the environment at spawn time: set the limits for them (and restore)
+        saved = {k: os.environ.get(k) for k in THREAD_ENV}
+        for k in THREAD_ENV:
+            os.environ[k] = "1"
+        try:
+            with ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=init_worker) as pool:
+                futs = {pool.submit(_worker_call, func, t): i for i, t in enumerate(tasks)}
+                _restore_env(saved)
+                saved = None
+                try:
+                    for f in as_completed(futs):
+                        yield futs[f], f.result()
+                except BaseException:
+                    for f in futs:
+                        f.cancel()
+                    raise
+        finally:
+            if saved is not None:
+                _restore_env(saved)
+
+    def describe(self):
+        return {"engine": self.name, "workers": self.workers}
+
+
+def _restore_env(saved: dict) -> None:
+    for k, v in saved.items():
+        if v is None:
+            os.environ.pop(k, None)
+        else:
+            os.environ[k] = v
+
+
+class DaskEngine(Engine):
+    """Dask distributed: a LocalCluster (``scheduler="local"``) or a running scheduler."""
+
+    name = "dask"
+
+    def __init__(self, scheduler: str = "local", workers: Optional[int] = None, timeout_s: float = 30.0):
+        try:
+            import distributed  # noqa: F401
+        except ImportError:
+            raise InputError(f"--scheduler: {DASK_HINT}") from None
+        self.scheduler = scheduler
+        self.workers = int(workers or default_workers())
+        self.timeout_s = timeout_s
+        self._cluster = None
+        self._client = None
+
+    def _connect(self):
+        if self._client is not None:
+            return self._client
+        from distributed import Client, LocalCluster
+
+        if self.scheduler == "local":
+            env = {k: "1" for k in THREAD_ENV}
+            self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
+                                         dashboard_address=None, silence_logs=logging.ERROR,
+                                         env=env)
+            self._client = Client(self._cluster)
+        else:
+            try:
+                self._client = Client(self.scheduler, timeout=self.timeout_s)
+            except (OSError, TimeoutError) as exc:
+                raise RuntimeError(f"cannot reach the Dask scheduler at {self.scheduler}: {exc}") from None
+        log.info("dask client: %s", self._client)
+        return self._client
+
+    def run(self, func, tasks):
+        if not tasks:
+            return
+        from distributed import as_completed
+
+        client = self._connect()
+        futs = client.map(_worker_call, [func] * len(tasks), tasks, pure=False)
+        index = {f.key: i for i, f in enumerate(futs)}
+        try:
+            for f in as_completed(futs):
+                i = index[f.key]
+                try:
+                    res = f.result()
+                except Exception as exc:  # worker lost etc.: the task fails, the batch goes on
+                    res = TaskError(type(exc).__name__, str(exc) or type(exc).__name__, traceback.format_exc())
+                f.release()
+                yield i, res
+        except BaseException:
+            client.cancel(futs)
+            raise
+
+    def describe(self):
+        d = {"engine": self.name, "scheduler": self.scheduler}
+        if self._client is not None:
+            try:
+                d["workers"] = len(self._client.scheduler_info().get("workers", {}))
+            except Exception:  # pragma: no cover
+                d["workers"] = None
+        else:
+            d["workers"] = self.workers if self.scheduler == "local" else None
+        return d
+
+    def close(self):
+        if self._client is not None:
+            self._client.close()
+            self._client = None
+        if self._cluster is not None:
+            self._cluster.close()
+            self._cluster = None
+
+
+# --------------------------------------------------------------------------- choosing
+def default_workers() -> int:
+    """Usable CPUs (affinity-aware)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # pragma: no cover - non-Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def check_workers(workers) -> Optional[int]:
+    """``None`` (all usable CPUs) or a whole number from 1 to 4096."""
+    if workers is None:
+        return None
+    bad = InputError(f"--workers: must be a whole number from 1 to 4096, got {workers!r}")
+    if isinstance(workers, bool):
+        raise bad
+    try:
+        w = int(workers)
+    except (TypeError, ValueError):
+        raise bad from None
+    if isinstance(workers, float) and workers != w:
+        raise bad
+    if not 1 <= w <= 4096:
+        raise bad
+    return w
+
+
+def check_scheduler(scheduler: Optional[str]) -> Optional[str]:
+    """``None`` (local processes), ``"serial"``, ``"local"`` (Dask LocalCluster) or an address."""
+    if scheduler is None:
+        return None
+    s = str(scheduler).strip()
+    if s in ("serial", "local", "processes"):
+        return s
+    if "://" in s and len(s.split("://", 1)[1]) > 0:
+        return s
+    raise InputError(f"--scheduler: must be 'local' (Dask LocalCluster), 'serial', 'processes' or a Dask "
+                     f"scheduler address like tcp://HOST:8786, got {scheduler!r}")
+
+
+def make_engine(scheduler: Optional[str] = None, workers: Optional[int] = None) -> Engine:
+    """The engine for the command-line options ``--scheduler`` and ``--workers``.
+
+    No scheduler: local processes (``--workers 1``: serial, in this process);
+    ``"serial"``: in this process; ``"processes"``: local processes; ``"local"``: Dask
+    LocalCluster; an address (``tcp://HOST:PORT``): that Dask scheduler.
+    """
+    scheduler = check_scheduler(scheduler)
+    workers = check_workers(workers)
+    if scheduler == "serial":
+        return SerialEngine()
+    if scheduler in (None, "processes"):
+        if workers == 1 and scheduler is None:
+            return SerialEngine()
+        return LocalEngine(workers)
+    return DaskEngine(scheduler, workers)
+
+
+def run_tasks(func: Callable[[dict], dict], tasks: list, engine: Engine,
+              on_result: Optional[Callable[[int, object], None]] = None) -> list:
+    """Run all ``tasks``; call ``on_result(i, result)`` as each finishes; return results in order."""
+    out = [None] * len(tasks)
+    for i, res in engine.run(func, list(tasks)):
+        out[i] = res
+        if on_result is not None:
+            on_result(i, res)
+    return out
+
+
+__all__ = ["Engine", "SerialEngine", "LocalEngine", "DaskEngine", "TaskError", "make_engine", "run_tasks",
+           "init_worker", "call_task", "blas_threads", "default_workers", "check_scheduler", "check_workers", "DASK_HINT"]

@@ -1,0 +1,180 @@
+"""Figures of batch fits and parameter sweeps.
+
+Every function takes ``ax=None`` (``axes=None`` for multi-panel figures), creates a bare
+:class:`matplotlib.figure.Figure` (Agg; pyplot is never imported) when none is given, and
+returns the axes. Inputs are plain row dicts (``cells.csv`` / ``sweep.csv`` rows).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .fit import png_bytes, save  # noqa: F401  (re-exported: render / atomically save a figure)
+
+#: batch parameters and their axis labels
+PARAM_LABELS = {
+    "sigma_back_kPa": r"$\sigma_{back}$ [kPa]",
+    "sigma0_kPa": r"$\sigma_0$ [kPa]",
+    "sigma_max_kPa": r"$\sigma_{max}$ [kPa]",
+    "t_act_s": r"$t_{act}$ [s]",
+    "t_rel_s": r"$t_{rel}$ [s]",
+    "tau_act_s": r"$\tau_{act}$ [s]",
+    "tau_rel_s": r"$\tau_{rel}$ [s]",
+}
+_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:gray",
+           "tab:olive", "tab:cyan")
+
+
+def _new_axes(ax, nrows=1, ncols=1, figsize=(5.0, 3.8)):
+    if ax is not None:
+        return ax
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize, constrained_layout=True)
+    axes = fig.subplots(nrows, ncols, squeeze=False)
+    return axes[0, 0] if nrows == ncols == 1 else axes
+
+
+def _float(v) -> float:
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return float("nan")
+    return f
+
+
+# --------------------------------------------------------------------------- batch
+def plot_parameter(rows, name: str, ax=None, conditions=None):
+    """One fitted parameter per condition: every successful cell (jittered points) and mean ± std."""
+    ax = _new_axes(ax)
+    conds = list(conditions) if conditions is not None else list(dict.fromkeys(r["condition"] for r in rows))
+    rng = np.random.default_rng(0)
+    for i, c in enumerate(conds):
+        v = np.array([_float(r.get(name)) for r in rows if r["condition"] == c and r.get("status") == "ok"])
+        v = v[np.isfinite(v)]
+        color = _COLORS[i % len(_COLORS)]
+        if v.size:
+            ax.plot(i + 0.12 * rng.uniform(-1, 1, v.size), v, "o", ms=4, alpha=0.6, color=color, mec="none")
+            sd = v.std(ddof=1) if v.size > 1 else 0.0
+            ax.errorbar(i + 0.3, v.mean(), yerr=sd, fmt="s", color="k", ms=4, capsize=3, lw=1)
+    ax.set_xticks(range(len(conds)))
+    ax.set_xticklabels(conds, rotation=30 if len(conds) > 3 else 0, ha="right" if len(conds) > 3 else "center")
+    ax.set_xlim(-0.6, len(conds) - 0.4)
+    ax.set_ylabel(PARAM_LABELS.get(name, name))
+    return ax
+
+
+def plot_parameter_distributions(rows, params=tuple(PARAM_LABELS), axes=None):
+    """All fitted parameters per condition (one panel each) plus the ok/failed counts."""
+    n = len(params) + 1
+    ncols = 4
+    nrows = int(math.ceil(n / ncols))
+    if axes is None:
+        axes = _new_axes(None, nrows, ncols, figsize=(3.2 * ncols, 2.8 * nrows))
+    flat = np.asarray(axes).ravel()
+    conds = list(dict.fromkeys(r["condition"] for r in rows))
+    for ax, p in zip(flat, params):
+        plot_parameter(rows, p, ax=ax, conditions=conds)
+    ax = flat[len(params)]
+    ok = [sum(1 for r in rows if r["condition"] == c and r.get("status") == "ok") for c in conds]
+    bad = [sum(1 for r in rows if r["condition"] == c and r.get("status") != "ok") for c in conds]
+    x = np.arange(len(conds))
+    ax.bar(x, ok, color="tab:green", label="ok")
+    ax.bar(x, bad, bottom=ok, color="tab:red", label="failed")
+    ax.set_xticks(x)
+    ax.set_xticklabels(conds, rotation=30 if len(conds) > 3 else 0, ha="right" if len(conds) > 3 else "center")
+    ax.set_ylabel("cells")
+    ax.legend(fontsize=8)
+    for extra in flat[len(params) + 1:]:
+        extra.set_visible(False)
+    return axes
+
+
+# --------------------------------------------------------------------------- sweep
+def _col(rows, key):
+    return np.array([_float(r.get(key)) for r in rows])
+
+
+def plot_sweep_vs(rows, x: str, ys=("baseline_strain_energy_pJ", "peak_strain_energy_pJ"), ax=None,
+                  group: str | None = None, ylabel: str | None = None, logx: bool = False):
+    """Summary quantities ``ys`` against the input ``x``; one line per value of ``group``."""
+    ax = _new_axes(ax)
+    groups = [None] if group is None else list(dict.fromkeys(r.get(group) for r in rows))
+    styles = ("-o", "--s", ":^", "-.v")
+    for gi, g in enumerate(groups):
+        sel = [r for r in rows if group is None or r.get(group) == g]
+        xs = _col(sel, x)
+        order = np.argsort(xs, kind="stable")
+        for yi, y in enumerate(ys):
+            v = _col(sel, y)
+            if not np.any(np.isfinite(v)):
+                continue
+            lab = y.replace("_", " ")
+            if group is not None:
+                lab = f"{lab}, {group} = {g:g}" if isinstance(g, (int, float)) else f"{lab}, {group} = {g}"
+            ax.plot(xs[order], v[order], styles[yi % len(styles)], color=_COLORS[gi % len(_COLORS)], ms=4,
+                    label=lab, alpha=1.0 if yi == 0 else 0.75)
+    ax.set_xlabel(x)
+    ax.set_ylabel(ylabel or (ys[0] if len(ys) == 1 else "value"))
+    if logx:
+        ax.set_xscale("log")
+    ax.legend(fontsize=7)
+    return ax
+
+
+def plot_sweep_fig1(rows, axes=None, nu_c: float | None = None):
+    """Fig. 1: FE baseline energy and force, normalised, on the analytic disc curves.
+
+    ζ_FE = 2 Y_s U_s / (π (σ h_c)²) and β_FE = F_tot / (2π σ h_c l_p) against x = r0/l_p, with
+    ζ(x) (Eq. 12) and β(x) (Eq. 14). The closed forms are for the isotropic motor; points of
+    other motors are drawn hollow.
+    """
+    from ..analytic import beta, zeta
+
+    if axes is None:
+        axes = _new_axes(None, 1, 2, figsize=(9.0, 3.8))[0]
+    discs = [r for r in rows if r.get("pattern") == "disc" and np.isfinite(_float(r.get("zeta_fe")))]
+    x = _col(discs, "r0_over_lp")
+    nu = nu_c if nu_c is not None else (float(np.nanmedian(_col(discs, "nu_c"))) if discs else 0.5)
+    if not np.isfinite(nu):
+        nu = 0.5
+    lo = np.nanmin(x) if x.size else 0.1
+    hi = np.nanmax(x) if x.size else 100.0
+    xs = np.logspace(math.log10(max(lo / 3.0, 1e-3)), math.log10(max(hi * 3.0, lo * 10.0)), 200)
+    iso = np.array([str(r.get("motor")) == "isotropic" for r in discs], dtype=bool)
+    for ax, key, fn, lab in ((axes[0], "zeta_fe", zeta, r"$\zeta$"), (axes[1], "beta_fe", beta, r"$\beta$")):
+        ax.plot(xs, fn(xs, nu), "-", color="k", lw=1.2, label=f"analytic (Eqs. {'12' if key == 'zeta_fe' else '14'}, ν={nu:g})")
+        v = _col(discs, key)
+        if np.any(iso):
+            ax.plot(x[iso], v[iso], "o", color="tab:red", ms=5, label="FE, isotropic motor")
+        if np.any(~iso):
+            ax.plot(x[~iso], v[~iso], "o", mfc="none", color="tab:blue", ms=5, label="FE, other motor")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel(r"$r_0 / l_p$")
+        ax.set_ylabel(lab + " (FE: normalised baseline)")
+        ax.legend(fontsize=7)
+    return axes
+
+
+def plot_sweep_overview(rows, swept=(), axes=None):
+    """Baseline and peak energy (and force) against each swept numeric input."""
+    swept = [k for k in swept if np.any(np.isfinite(_col(rows, k)))] or ["run"]
+    n = len(swept)
+    if axes is None:
+        axes = _new_axes(None, 2, n, figsize=(4.2 * n, 6.4))
+    axes = np.asarray(axes).reshape(2, n)
+    for j, k in enumerate(swept):
+        others = [o for o in swept if o != k and len(set(_col(rows, o))) > 1]
+        group = others[0] if others else None
+        plot_sweep_vs(rows, k, ("baseline_strain_energy_pJ", "peak_strain_energy_pJ"), ax=axes[0, j], group=group,
+                      ylabel="strain energy $U_s$ [pJ]")
+        plot_sweep_vs(rows, k, ("baseline_total_force_nN", "peak_total_force_nN"), ax=axes[1, j], group=group,
+                      ylabel="total force $F_{tot}$ [nN]")
+    return axes
+
+
+__all__ = ["plot_parameter", "plot_parameter_distributions", "plot_sweep_vs", "plot_sweep_fig1",
+           "plot_sweep_overview", "png_bytes", "save"]
