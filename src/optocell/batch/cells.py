@@ -107,11 +107,26 @@ class FitOptions:
         d["start"] = None if self.start is None else dict(self.start)
         return d
 
-    def sha256(self) -> str:
+    def sha256(self, pa_time_s="option") -> str:
+        """Hash of every option and the optocell version; ``pa_time_s`` replaces the PA-onset
+        option by a cell's effective onset (so ``--pa-time 0`` and the default 0 s agree)."""
         from .. import __version__
 
-        payload = {"options": self.to_dict(), "optocell": __version__, "result_version": RESULT_VERSION}
+        d = self.to_dict()
+        if pa_time_s != "option":
+            d["pa_time_s"] = pa_time_s
+        payload = {"options": d, "optocell": __version__, "result_version": RESULT_VERSION}
         return hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode()).hexdigest()
+
+    def cell_sha256(self, cell: "CellData") -> str:
+        """The options hash for one cell (with its effective PA onset)."""
+        if self.pa_time_s is None:
+            pa = 0.0 if cell.pa_time_s is None else cell.pa_time_s
+        elif cell.pa_time_s is None or abs(self.pa_time_s - cell.pa_time_s) <= 1e-9 * max(1.0, abs(cell.pa_time_s)):
+            pa = self.pa_time_s
+        else:
+            pa = ("conflict", self.pa_time_s, cell.pa_time_s)
+        return self.sha256(pa_time_s=pa)
 
 
 def _motor_spec(text):
@@ -527,7 +542,7 @@ def plan_batch(cells: list, options: dict, out: Path, retry_failed: bool = False
         o = options[c.condition]
         prev = _load_json(cdir / f"{c.key}.json") if cdir.is_dir() else None
         if prev is not None:
-            same = (prev.get("options_sha256") == o.sha256() and prev.get("data_sha256") == c.sha256())
+            same = (prev.get("options_sha256") == o.cell_sha256(c) and prev.get("data_sha256") == c.sha256())
             if same and (prev.get("status") == "ok" or not retry_failed):
                 reused[c.key] = prev
                 continue
@@ -584,7 +599,7 @@ def run_batch(source, out, base_options: Optional[dict] = None, conditions_map: 
             res = failed_result(c, res.reason)
         prev = _load_json(cdir / f"{c.key}.json")
         rec = dict(res)
-        rec.update({"options": o.to_dict(), "options_sha256": o.sha256(), "data_sha256": c.sha256(),
+        rec.update({"options": o.to_dict(), "options_sha256": o.cell_sha256(c), "data_sha256": c.sha256(),
                     "source": c.source, "n_fits": int((prev or {}).get("n_fits", 0)) + 1,
                     "fitted_at_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "optocell": __version__})
         write_json(cdir / f"{c.key}.json", rec)

@@ -269,12 +269,17 @@ class DaskEngine(Engine):
         self.timeout_s = timeout_s
         self._cluster = None
         self._client = None
+        self._log_level = None
 
     def _connect(self):
         if self._client is not None:
             return self._client
         from distributed import Client, LocalCluster
 
+        if not log.isEnabledFor(logging.INFO):  # quiet the in-process scheduler/nanny unless -v
+            dl = logging.getLogger("distributed")
+            self._log_level = dl.level
+            dl.setLevel(logging.ERROR)
         if self.scheduler == "local":
             env = {k: "1" for k in THREAD_ENV}
             self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
@@ -328,6 +333,9 @@ class DaskEngine(Engine):
         if self._cluster is not None:
             self._cluster.close()
             self._cluster = None
+        if self._log_level is not None:
+            logging.getLogger("distributed").setLevel(self._log_level)
+            self._log_level = None
 
 
 # --------------------------------------------------------------------------- choosing
