@@ -33,9 +33,13 @@ from .patterns import AnnularSector, Circle, Pattern, Polygon, Segment
 
 log = logging.getLogger(__name__)
 
-#: default target element size [µm]; gives U_s within ~1e-4 of the analytic disc for l_p ≥ 2.5 µm
-DEFAULT_MESH_SIZE_UM = 1.0
-_MESHER_VERSION = "1"
+#: default element size at boundaries [µm]: with the default grading, U_s within ~2e-4 and u_r(r)
+#: within ~6e-4 (of max|u|) of the analytic disc (1000 µm², l_p 4 µm), 6.8k DOFs
+DEFAULT_MESH_SIZE_UM = 0.7
+_MESHER_VERSION = "3"
+#: default grading: elements grow from h at every boundary/interface to GRADING·h in the
+#: interior, where the displacement (∝ I1(r/l_p)) is smooth and small
+DEFAULT_GRADING = 3.0
 _gmsh_lock = threading.Lock()
 
 
@@ -66,6 +70,7 @@ class Mesh:
     region_names: tuple
     mesh_size_um: float
     key: str
+    grading: float = 1.0
 
     @property
     def n_triangles(self) -> int:
@@ -111,11 +116,11 @@ def _pa_key(pa: Optional[PARegion]) -> str:
 
 
 @functools.lru_cache(maxsize=32)
-def _build_cached(pattern: Pattern, h: float, pa_region: Optional[PARegion]) -> Mesh:
+def _build_cached(pattern: Pattern, h: float, pa_region: Optional[PARegion], grading: float = 1.0) -> Mesh:
     import gmsh
 
     key = hashlib.sha256(
-        f"{_MESHER_VERSION}|{gmsh.__version__}|{pattern.key()}|{h!r}|{_pa_key(pa_region)}".encode()
+        f"{_MESHER_VERSION}|{gmsh.__version__}|{pattern.key()}|{h!r}|{_pa_key(pa_region)}|{grading!r}".encode()
     ).hexdigest()[:20]
     cdir = _cache_dir()
     if cdir is not None:
@@ -125,10 +130,10 @@ def _build_cached(pattern: Pattern, h: float, pa_region: Optional[PARegion]) -> 
                 with np.load(f) as z:
                     points, triangles = z["points"], z["triangles"]
                 log.debug("mesh cache hit %s", f)
-                return _tag(pattern, points, triangles, pa_region, h, key)
+                return _tag(pattern, points, triangles, pa_region, h, key, grading)
             except Exception:  # a corrupt cache file is rebuilt
                 log.warning("ignoring unreadable mesh cache %s", f)
-    points, triangles = _gmsh_triangulate(pattern, h, pa_region)
+    points, triangles = _gmsh_triangulate(pattern, h, pa_region, grading)
     if cdir is not None:
         try:
             cdir.mkdir(parents=True, exist_ok=True)
@@ -137,11 +142,16 @@ def _build_cached(pattern: Pattern, h: float, pa_region: Optional[PARegion]) -> 
             os.replace(tmp, cdir / f"mesh-{key}.npz")
         except OSError as exc:
             log.info("mesh cache not written: %s", exc)
-    return _tag(pattern, points, triangles, pa_region, h, key)
+    return _tag(pattern, points, triangles, pa_region, h, key, grading)
 
 
-def build_mesh(pattern: Pattern, mesh_size_um: Optional[float] = None, pa_region: Optional[PARegion] = None) -> Mesh:
-    """Mesh ``pattern`` with target element size ``mesh_size_um`` (default 1 µm).
+def build_mesh(pattern: Pattern, mesh_size_um: Optional[float] = None, pa_region: Optional[PARegion] = None,
+               grading: Optional[float] = None) -> Mesh:
+    """Mesh ``pattern`` with element size ``mesh_size_um`` (default 1 µm) at every boundary.
+
+    Elements grow linearly (slope 0.3) with the distance from the cell edge and from every
+    interface, up to ``grading × mesh_size_um`` (default 3) in the interior; ``grading=1``
+    gives a uniform mesh.
 
     ``pa_region`` (a :class:`Circle`, :class:`Polygon` or :class:`HalfPlane` in µm) is embedded
     as well, for local photoactivation.
@@ -152,10 +162,13 @@ def build_mesh(pattern: Pattern, mesh_size_um: Optional[float] = None, pa_region
         raise InputError(f"mesh_size: must be at most {R / 2:.3g} µm (half the cell radius) for this pattern, got {h:g}")
     if h < R / 2000:
         raise InputError(f"mesh_size: must be at least {R / 2000:.3g} µm (more than ~10^7 elements otherwise), got {h:g}")
-    return _build_cached(pattern, float(h), pa_region)
+    g = DEFAULT_GRADING if grading is None else require_positive(grading, "grading")
+    if g < 1.0:
+        raise InputError(f"grading: must be ≥ 1 (interior size / boundary size), got {g:g}")
+    return _build_cached(pattern, float(h), pa_region, float(g))
 
 
-def _tag(pattern: Pattern, points, triangles, pa_region, h, key) -> Mesh:
+def _tag(pattern: Pattern, points, triangles, pa_region, h, key, grading=1.0) -> Mesh:
     c = points[triangles].mean(axis=1).T  # (2, M) centroids
     adhesive = pattern.is_adhesive(c)
     if not np.any(adhesive):
@@ -164,10 +177,10 @@ def _tag(pattern: Pattern, points, triangles, pa_region, h, key) -> Mesh:
     pa = np.ones(len(triangles), dtype=bool) if pa_region is None else pa_region.contains(c)
     if pa_region is not None and not np.any(pa):
         raise InputError("pa_region: does not overlap the cell")
-    return Mesh(points, triangles, adhesive, motor, pa, tuple(pattern.motor_regions), h, key)
+    return Mesh(points, triangles, adhesive, motor, pa, tuple(pattern.motor_regions), h, key, grading)
 
 
-def _gmsh_triangulate(pattern: Pattern, h: float, pa_region) -> tuple[np.ndarray, np.ndarray]:
+def _gmsh_triangulate(pattern: Pattern, h: float, pa_region, grading: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     import gmsh
 
     with _gmsh_lock:
@@ -193,10 +206,23 @@ def _gmsh_triangulate(pattern: Pattern, h: float, pa_region) -> tuple[np.ndarray
             if tools:
                 occ.fragment([(2, outline)], tools)
             occ.synchronize()
-            gmsh.option.setNumber("Mesh.MeshSizeMax", h)
-            gmsh.option.setNumber("Mesh.MeshSizeMin", 0.25 * h)
             gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
             gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 1)
+            gmsh.option.setNumber("Mesh.MeshSizeMax", h * grading)
+            gmsh.option.setNumber("Mesh.MeshSizeMin", 0.25 * h)
+            if grading > 1.0:
+                curves = [tag for dim, tag in gmsh.model.getEntities(1)]
+                fd = gmsh.model.mesh.field.add("Distance")
+                gmsh.model.mesh.field.setNumbers(fd, "CurvesList", curves)
+                gmsh.model.mesh.field.setNumber(fd, "Sampling", 200)
+                ft = gmsh.model.mesh.field.add("Threshold")
+                gmsh.model.mesh.field.setNumber(ft, "InField", fd)
+                gmsh.model.mesh.field.setNumber(ft, "SizeMin", h)
+                gmsh.model.mesh.field.setNumber(ft, "SizeMax", h * grading)
+                gmsh.model.mesh.field.setNumber(ft, "DistMin", 1.5 * h)
+                gmsh.model.mesh.field.setNumber(ft, "DistMax", 1.5 * h + (grading - 1.0) * h / 0.3)
+                gmsh.model.mesh.field.setAsBackgroundMesh(ft)
+                gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
             gmsh.option.setNumber("Mesh.Algorithm", 6)  # Frontal-Delaunay
             gmsh.option.setNumber("Mesh.RandomSeed", 1)
             gmsh.model.mesh.generate(2)

@@ -29,7 +29,8 @@ from .motor import MotorField
 
 log = logging.getLogger(__name__)
 
-INTORDER = 4  # exact for the P2 mass matrix
+INTORDER_MASS = 4  # exact for the P2 mass matrix (and used for |T| in F_tot)
+INTORDER_STIFF = 2  # exact for ∫ ε(u):ε(v) (P1 × P1) and for ∫ N:ε(v) with N piecewise constant
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,9 +80,9 @@ def assemble(mesh: Mesh, motor: MotorField) -> Operators:
 
     m = mesh.skfem
     e = ElementVector(ElementTriP2())
-    basis = Basis(m, e, intorder=INTORDER)
+    basis = Basis(m, e, intorder=INTORDER_STIFF)
     adh_idx = np.flatnonzero(mesh.adhesive)
-    basis_adh = Basis(m, e, intorder=INTORDER, elements=adh_idx)
+    basis_adh = Basis(m, e, intorder=INTORDER_MASS, elements=adh_idx)
 
     @BilinearForm
     def a_lam(u, v, w):
@@ -101,6 +102,8 @@ def assemble(mesh: Mesh, motor: MotorField) -> Operators:
 
     K_lam = asm(a_lam, basis).tocsr()
     K_mu = asm(a_mu, basis).tocsr()
+    if motor.tensor_func is not None:  # a pointwise field (e.g. from an image): integrate it more accurately
+        basis = Basis(m, e, intorder=INTORDER_MASS)
     M_adh = asm(a_mass, basis_adh).tocsr()
     xq = np.asarray(basis.global_coordinates())  # (2, nel, nq)
     nel, nq = xq.shape[1:]

@@ -273,8 +273,6 @@ class ReducedModel:
         coef = modal_step(law, kappa, tau, dt)
         den = coef["den"]
         if law in ("kelvin-voigt", "viscous"):
-            from scipy.signal import lfilter
-
             alpha = coef["keep"] / den  # c_{n+1} = alpha c_n + beta L_{n+1}
             beta = -dt / den
             if law == "kelvin-voigt":

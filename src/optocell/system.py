@@ -102,6 +102,7 @@ class System:
             "cell_area_um2": m.cell_area_um2,
             "adhesive_area_um2": m.adhesive_area_um2,
             "mesh_size_um": m.mesh_size_um,
+            "mesh_grading": m.grading,
             "n_triangles": m.n_triangles,
             "n_dofs": self.n_dofs,
             "element": "P2 (continuous, vector)",
@@ -120,13 +121,14 @@ def build_system(
     motor: Union[MotorField, str, float, None] = None,
     mesh_size_um: Optional[float] = None,
     pa_region: Optional[PARegion] = None,
+    mesh_grading: Optional[float] = None,
 ) -> System:
     """Mesh, assemble and parametrise ``pattern`` (cached by the inputs)."""
     model = model or Model()
     if not isinstance(motor, MotorField):
         motor = motor_field(motor, pattern)
     t0 = time.perf_counter()
-    mesh = build_mesh(pattern, mesh_size_um, pa_region)
+    mesh = build_mesh(pattern, mesh_size_um, pa_region, grading=mesh_grading)
     t1 = time.perf_counter()
     ops = _assemble_cached(mesh, motor.key(), motor)
     t2 = time.perf_counter()

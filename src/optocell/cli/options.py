@@ -47,7 +47,8 @@ OPTIONS = [
     Opt("outline_image", "--outline-image", "outline_image", str, None, "binary mask of the cell outline (default: convex hull of the pattern)"),
     Opt("pixel_size", "--pixel-size", "pixel_size_um", float, None, "pixel size of the images [µm]"),
     Opt("actin", "--actin", "actin_image", str, None, "actin image: motor tensor σ·S(x) n⊗n from its orientation field"),
-    Opt("mesh_size", "--mesh-size", "mesh_size_um", float, None, "target element size [µm] (default 1)"),
+    Opt("mesh_size", "--mesh-size", "mesh_size_um", float, None, "element size at boundaries and interfaces [µm] (default 1)"),
+    Opt("mesh_grading", "--mesh-grading", "mesh_grading", float, None, "interior / boundary element size ratio (default 3; 1 = uniform)"),
     # mechanics
     Opt("lp", "--lp", "lp_um", _lp, 4.0, "force penetration length l_p [µm], or 'series' for Y from 1/Y = 1/Y_s + 1/Y_a"),
     Opt("sigma_back", "--sigma-back", "sigma_back_kPa", float, 4.0, "background motor stress σ_back [kPa] (tension = σ × h_c)"),

@@ -49,7 +49,7 @@ def build(v: dict):
     if v["fields_every"] < 1:
         raise InputError(f"--fields-every: must be ≥ 1, got {v['fields_every']}")
     protocol = Protocol(v["sigma_back"], profile, v["model"], v["t_start"], v["t_end"], v["dt"], v["run_in"])
-    system = build_system(pattern, model, motor, v["mesh_size"], pa_region=pa)
+    system = build_system(pattern, model, motor, v["mesh_size"], pa_region=pa, mesh_grading=v["mesh_grading"])
     return system, protocol
 
 

@@ -28,7 +28,7 @@ def solve_from_values(v: dict):
     model = build_model(v)
     pattern = build_pattern(v)
     motor = build_motor(v, pattern)
-    system = build_system(pattern, model, motor, v["mesh_size"])
+    system = build_system(pattern, model, motor, v["mesh_size"], mesh_grading=v["mesh_grading"])
     res = solve_static(system, v["sigma_back"])
     d = res.summary()
     if pattern.kind == "disc":
@@ -42,7 +42,7 @@ def solve_from_values(v: dict):
         # Section 10: the same cell parameters on the disc with the disc default motor (Eq. 30)
         from ..patterns import disc
 
-        ref = solve_static(build_system(disc(pattern.param("area_um2")), model, "y", v["mesh_size"]), v["sigma_back"])
+        ref = solve_static(build_system(disc(pattern.param("area_um2")), model, "y", v["mesh_size"], mesh_grading=v["mesh_grading"]), v["sigma_back"])
         d["disc_y_strain_energy_pJ"] = ref.strain_energy_pJ
         d["strain_energy_ratio_to_disc_y"] = res.strain_energy_pJ / ref.strain_energy_pJ
     return res, d
