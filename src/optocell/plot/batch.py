@@ -23,6 +23,8 @@ PARAM_LABELS = {
     "tau_act_s": r"$\tau_{act}$ [s]",
     "tau_rel_s": r"$\tau_{rel}$ [s]",
 }
+_SHORT = {"baseline_strain_energy_pJ": "baseline", "peak_strain_energy_pJ": "peak",
+          "baseline_total_force_nN": "baseline", "peak_total_force_nN": "peak"}
 _COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:gray",
            "tab:olive", "tab:cyan")
 
@@ -107,11 +109,15 @@ def plot_sweep_vs(rows, x: str, ys=("baseline_strain_energy_pJ", "peak_strain_en
         sel = [r for r in rows if group is None or r.get(group) == g]
         xs = _col(sel, x)
         order = np.argsort(xs, kind="stable")
+        first = None
         for yi, y in enumerate(ys):
             v = _col(sel, y)
             if not np.any(np.isfinite(v)):
                 continue
-            lab = y.replace("_", " ")
+            if first is not None and np.array_equal(v, first, equal_nan=True):
+                continue  # e.g. peak == baseline in a static sweep
+            first = v if first is None else first
+            lab = _SHORT.get(y, y.replace("_", " "))
             if group is not None:
                 lab = f"{lab}, {group} = {g:g}" if isinstance(g, (int, float)) else f"{lab}, {group} = {g}"
             ax.plot(xs[order], v[order], styles[yi % len(styles)], color=_COLORS[gi % len(_COLORS)], ms=4,

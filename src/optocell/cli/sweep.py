@@ -1,0 +1,72 @@
+"""``optocell sweep``: run a grid or list of simulation parameter sets, one summary table.
+
+CONFIG.toml::
+
+    [sweep]
+    mode = "grid"                  # or "list" with [[runs]] tables
+    [sweep.parameters]
+    area = [500, 1000, 1500]
+    lp = [2, 4]
+    [base]
+    pattern = "disc"
+    sigma_back = 3.91
+    motor = "isotropic"
+
+Options: preset, pattern, area, lp, motor, sigma_back, model, profile, sigma0, t_act, t_rel,
+tau_act, tau_rel, t0, t_start, t_end, dt, mesh_size, E_c, eta_c, nu_c, h_c, E_s, nu_s, h_s,
+L_c, k_a, d, inner_radius, arm_width (units: µm, µm², kPa, s; also accepted with the unit
+suffix, e.g. area_um2). The whole config is validated first: an unknown key or a bad value is
+one error line naming the key (exit 1) and nothing is written.
+
+Outputs in --out DIR: sweep.csv (one row per run: run, status, reason, the inputs,
+baseline_strain_energy_pJ, peak_strain_energy_pJ, peak_time_s, relative_increase,
+baseline/peak_total_force_nN, ...; for discs the normalised FE baseline zeta_fe, beta_fe and
+the analytic closed forms), sweep.json, sweep.png, sweep_fig1.png (discs), sweep_area.png
+(area swept). Engines as for ``optocell batch`` (--scheduler, --workers).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..errors import InputError
+from .batch import Progress, add_engine_options
+from .common import print_json, print_table
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("sweep", help="run a grid or list of simulation parameter sets (sweep.csv + plots)",
+                              description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("config", metavar="CONFIG.toml", help="sweep configuration ([sweep], [base], [[runs]])")
+    p.add_argument("--out", metavar="DIR", type=Path, required=True, help="output folder")
+    p.add_argument("--no-plot", action="store_true", help="do not write the PNG figures")
+    p.add_argument("--json", action="store_true", help="print {runs, runs_ok, runs_failed, out, sweep_csv} as JSON")
+    add_engine_options(p)
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..batch.engine import check_scheduler, make_engine
+    from ..batch.sweep import load_sweep_config, run_sweep
+
+    if args.out.exists() and not args.out.is_dir():
+        raise InputError(f"--out: {str(args.out)!r} exists and is not a folder")
+    check_scheduler(args.scheduler)
+    runs = load_sweep_config(args.config)  # everything validated before anything runs or is written
+    progress = Progress("run", enabled=not (args.no_progress or args.json))
+    try:
+        with make_engine(args.scheduler, args.workers) as engine:
+            res = run_sweep(runs, args.out, engine=engine, progress=progress, plot=not args.no_plot)
+    finally:
+        progress.close()
+    if args.json:
+        print_json(res.summary())
+        return 0
+    print_table({"runs": len(res.rows), "ok": res.runs_ok, "failed": res.runs_failed,
+                 "swept": ", ".join(res.swept) or "-", "engine": res.engine.get("engine"), "wall_s": res.wall_s})
+    for r in res.rows:
+        if r["status"] != "ok":
+            print(f"failed: run {r['run']} ({r['label']}): {r['reason']}")
+    print(f"wrote {', '.join(Path(w).name for w in res.written)} to {args.out}")
+    return 0
