@@ -1,0 +1,7 @@
+"""``python -m optocell`` (same as the ``optocell`` command)."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())
