@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from optocell import analytic, patterns
+from optocell.mesh import DEFAULT_MESH_SIZE_UM
 from optocell.params import Model
 from optocell.static import solve_static
 from optocell.system import build_system
@@ -25,7 +26,12 @@ def disc():
 
 @pytest.fixture(scope="module")
 def iso_default(disc):
-    return build_system(disc, MODEL, "isotropic", None)  # default mesh 1 µm
+    return build_system(disc, MODEL, "isotropic", None)  # the library's default mesh
+
+
+@pytest.fixture(scope="module")
+def iso_uniform1(disc):
+    return build_system(disc, MODEL, "isotropic", 1.0, mesh_grading=1.0)  # uniform 1 µm
 
 
 @pytest.fixture(scope="module")
@@ -34,16 +40,24 @@ def analytic_ref():
             analytic.total_force_nN(R0, LP, SIGMA, MODEL.cell))
 
 
-def test_default_mesh_energy_and_force_within_1e3(iso_default, analytic_ref, record_property):
-    assert iso_default.mesh.mesh_size_um == 1.0
-    res = solve_static(iso_default, SIGMA)
+@pytest.mark.parametrize("which", ["default", "uniform1"])
+def test_energy_and_force_within_1e3(which, iso_default, iso_uniform1, analytic_ref, record_property):
+    """Default mesh (0.7 µm at the boundary, graded ×3 inside) and a uniform 1 µm mesh.
+
+    Measured: default U_s -1.5e-4, F_tot -1.7e-4; uniform 1 µm U_s -3.1e-4, F_tot -3.5e-4."""
+    sysm = iso_default if which == "default" else iso_uniform1
+    if which == "default":
+        assert sysm.mesh.mesh_size_um == DEFAULT_MESH_SIZE_UM
+    res = solve_static(sysm, SIGMA)
     Ua, Fa = analytic_ref
     eU = res.strain_energy_pJ / Ua - 1
     eF = res.total_force_nN / Fa - 1
-    record_property("rel_err_U_s_h1", eU)
-    record_property("rel_err_F_tot_h1", eF)
+    record_property(f"rel_err_U_s_{which}", eU)
+    record_property(f"rel_err_F_tot_{which}", eF)
     assert abs(eU) < 1e-3, eU
     assert abs(eF) < 1e-3, eF
+    if which == "default":  # mesh.py documents "U_s within ~2e-4" for the default mesh
+        assert abs(eU) < 2.5e-4 and abs(eF) < 2.5e-4
     # the polygonal disc is slightly smaller than the circle: both come out a little low
     assert eU < 0 and eF < 0
 
@@ -62,50 +76,59 @@ def _radial_profile_error(res, R_ref, rmax_frac=0.985):
     return worst / umax
 
 
-def test_displacement_profile_along_radii(disc, iso_default, record_property):
+def test_displacement_profile_along_radii(disc, iso_default, iso_uniform1, record_property):
     """u_r(r) on five radial lines vs Eq. 10.
 
     The error is dominated by the polygonal boundary: the meshed disc is smaller than the circle
-    by δ ≈ h²/(12 R0) (4.6e-3 µm at h = 1), which raises |u| in the interior by ≈ δ/l_p. Measured
-    against the nominal radius: 1.07e-3 max|u| at h = 1, 2.4e-4 at h = 0.5; against the Eq. 10
-    solution for the mesh's equal-area radius: 9e-5 at h = 1.
+    by δ ≈ h²/(12 R0) (4.6e-3 µm at h = 1), which raises |u| in the interior by ≈ δ/l_p.
+    Measured (of max|u|): default mesh 4.9e-4; uniform 1 µm 1.07e-3 against the nominal
+    radius but 9e-5 against the Eq. 10 solution for the mesh's equal-area radius; uniform
+    0.5 µm 2.4e-4.
     """
+    umax = abs(float(analytic.displacement(R0, R0, LP, SIGMA, MODEL.cell)))
     res = solve_static(iso_default, SIGMA)
-    e_nominal = _radial_profile_error(res, R0)
+    e_default = _radial_profile_error(res, R0)
+    record_property("u_r_err_default_nominal", e_default)
+    assert e_default < 1e-3, e_default
+    uv = np.linalg.norm(res.displacement_vertices(), axis=1)
+    assert uv.max() == pytest.approx(umax, rel=1e-3)  # the rim displacement
     R_eq = math.sqrt(iso_default.mesh.cell_area_um2 / math.pi)
-    e_equal_area = _radial_profile_error(res, R_eq)
-    fine = solve_static(build_system(disc, MODEL, "isotropic", 0.5), SIGMA)
-    e_fine = _radial_profile_error(fine, R0)
-    record_property("u_r_err_h1_nominal", e_nominal)
-    record_property("u_r_err_h1_equal_area", e_equal_area)
-    record_property("u_r_err_h05_nominal", e_fine)
-    assert e_fine < 1e-3, e_fine
+    assert _radial_profile_error(res, R_eq) < 3e-4
+
+    u1 = solve_static(iso_uniform1, SIGMA)
+    e_nominal = _radial_profile_error(u1, R0)
+    e_equal_area = _radial_profile_error(u1, math.sqrt(iso_uniform1.mesh.cell_area_um2 / math.pi))
+    record_property("u_r_err_uniform1_nominal", e_nominal)
+    record_property("u_r_err_uniform1_equal_area", e_equal_area)
     assert e_nominal < 1.5e-3, e_nominal
     assert e_equal_area < 2e-4, e_equal_area
-    # away from the rim the default mesh is within 1e-3 of max|u| against the nominal disc
-    assert _radial_profile_error(res, R0, rmax_frac=0.9) < 1e-3
-    # the vertex field's maximum equals the analytic edge displacement
-    umax = abs(float(analytic.displacement(R0, R0, LP, SIGMA, MODEL.cell)))
-    uv = np.linalg.norm(res.displacement_vertices(), axis=1)
-    assert uv.max() == pytest.approx(umax, rel=1.5e-3)
+    assert _radial_profile_error(u1, R0, rmax_frac=0.9) < 1e-3  # away from the rim
+
+    fine = solve_static(build_system(disc, MODEL, "isotropic", 0.5, mesh_grading=1.0), SIGMA)
+    e_fine = _radial_profile_error(fine, R0)
+    record_property("u_r_err_uniform05_nominal", e_fine)
+    assert e_fine < 4e-4, e_fine
 
 
-def test_equal_area_disc_agreement(iso_default):
-    """Against the analytic disc of the mesh's own area the P2 solution is ~100x closer than
+@pytest.mark.parametrize("which", ["default", "uniform1"])
+def test_equal_area_disc_agreement(which, iso_default, iso_uniform1):
+    """Against the analytic disc of the mesh's own area the P2 solution is ~40-100x closer than
     against the nominal disc: the boundary approximation is the error budget."""
-    res = solve_static(iso_default, SIGMA)
-    R_eq = math.sqrt(iso_default.mesh.cell_area_um2 / math.pi)
+    sysm = iso_default if which == "default" else iso_uniform1
+    res = solve_static(sysm, SIGMA)
+    R_eq = math.sqrt(sysm.mesh.cell_area_um2 / math.pi)
     assert 0 < R0 - R_eq < 0.01
     assert res.strain_energy_pJ == pytest.approx(analytic.strain_energy_pJ(R_eq, LP, SIGMA), rel=2e-5)
-    assert res.total_force_nN == pytest.approx(analytic.total_force_nN(R_eq, LP, SIGMA), rel=2e-6)
+    assert res.total_force_nN == pytest.approx(analytic.total_force_nN(R_eq, LP, SIGMA), rel=5e-6)
 
 
-def test_convergence_order(disc, analytic_ref, record_property):
+@pytest.mark.parametrize("grading", [None, 1.0], ids=["graded", "uniform"])
+def test_convergence_order(disc, analytic_ref, grading, record_property):
     Ua, Fa = analytic_ref
     hs = (2.0, 1.0, 0.5)
     eU, eF = [], []
     for h in hs:
-        res = solve_static(build_system(disc, MODEL, "isotropic", h), SIGMA)
+        res = solve_static(build_system(disc, MODEL, "isotropic", h, mesh_grading=grading), SIGMA)
         eU.append(abs(res.strain_energy_pJ / Ua - 1))
         eF.append(abs(res.total_force_nN / Fa - 1))
     pU = [math.log2(eU[i] / eU[i + 1]) for i in range(2)]
@@ -163,17 +186,19 @@ def test_isotropic_disc_field_is_radial(iso_default):
     assert np.linalg.norm(net) < 1e-10 * res.total_force_nN
 
 
-@pytest.mark.parametrize("h, tol", [(1.0, 2e-6), (2.0, 5e-5)])
-def test_uniaxial_motor_orientation_invariance_on_disc(disc, h, tol):
+@pytest.mark.parametrize("h, grading, tol", [(None, None, 2e-6), (1.0, 1.0, 2e-6), (2.0, None, 5e-5), (2.0, 1.0, 5e-5)])
+def test_uniaxial_motor_orientation_invariance_on_disc(disc, h, grading, tol):
     """On a disc every fibre direction is equivalent. The gmsh mesh is not exactly rotation
-    invariant, so U_s for x vs y (and 30° vs 120°) differ at the discretisation level: ≤ 9e-7 at
-    h = 1 µm, ≤ 2.2e-5 at h = 2 µm (the discretisation error itself is ~3e-4 and ~1.2e-3)."""
-    U = {spec: solve_static(build_system(disc, MODEL, spec, h), SIGMA).strain_energy_pJ for spec in ("x", "y", 30.0, 120.0)}
+    invariant, so U_s for x vs y (and 30° vs 120°) differ at the discretisation level: measured
+    ≤ 3e-7 on the default mesh, ≤ 9e-7 uniform 1 µm, ≤ 2.2e-5 at h = 2 µm (graded or uniform);
+    the discretisation error itself is ~1.5e-4, ~3e-4 and ~1.2e-3."""
+    U = {spec: solve_static(build_system(disc, MODEL, spec, h, mesh_grading=grading), SIGMA).strain_energy_pJ
+         for spec in ("x", "y", 30.0, 120.0)}
     ref = U["y"]
     for spec, val in U.items():
         assert val == pytest.approx(ref, rel=tol), (spec, val / ref - 1)
     # uniaxial motors carry half the trace of the isotropic one: U_s is lower but of the same order
-    Uiso = solve_static(build_system(disc, MODEL, "isotropic", h), SIGMA).strain_energy_pJ
+    Uiso = solve_static(build_system(disc, MODEL, "isotropic", h, mesh_grading=grading), SIGMA).strain_energy_pJ
     assert 0.5 < ref / Uiso < 0.9
 
 

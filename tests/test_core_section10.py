@@ -27,7 +27,7 @@ B_RATIO = (1.5 * math.pi + 3.0) / (2.0 * math.pi)
 def energies():
     hz, dc = patterns.hazard(AREA), patterns.disc(AREA)
     out = {}
-    for h in (2.0, 1.0):
+    for h in (2.0, None):  # None: the library's default mesh
         out[h] = {
             "hazard": solve_static(build_system(hz, MODEL, "default", h), SIGMA),
             "disc_y": solve_static(build_system(dc, MODEL, "default", h), SIGMA),
@@ -44,13 +44,13 @@ def test_effective_boundary_ratio_exact():
 
 
 def test_section10_energies(energies, record_property):
-    e = energies[1.0]
+    e = energies[None]
     Uh, Ud, Ui = (e[k].strain_energy_pJ for k in ("hazard", "disc_y", "disc_iso"))
     ratio = Uh / Ud
     for name, val in (("U_s_hazard_pJ", Uh), ("U_s_disc_y_pJ", Ud), ("U_s_disc_isotropic_pJ", Ui),
                       ("U_hazard_over_U_disc", ratio), ("B_hazard_over_2pi_r0", B_RATIO)):
         record_property(name, val)
-    print(f"\nSection 10 (h = 1 µm): U_s hazard = {Uh:.5f} pJ, disc (motor y) = {Ud:.5f} pJ, "
+    print(f"\nSection 10 (default mesh): U_s hazard = {Uh:.5f} pJ, disc (motor y) = {Ud:.5f} pJ, "
           f"disc (isotropic) = {Ui:.5f} pJ, hazard/disc = {ratio:.4f}, B/(2π r0) = {B_RATIO:.4f}")
     # sub-pJ baselines, the order of Eq. 37
     for U in (Uh, Ud, Ui):
@@ -61,7 +61,8 @@ def test_section10_energies(energies, record_property):
     # a uniaxial motor stores less than the isotropic one on the same disc
     assert Ud < Ui
     # hazard/disc: more strain energy on the hazard despite 54 % adhesive area, and close to the
-    # effective-boundary estimate of Section 10 (measured 1.2498 vs 1.2275)
+    # effective-boundary estimate of Section 10 (measured 1.2498 vs 1.2275; mesh-converged:
+    # 1.24984 at h = 0.5 µm)
     assert 1.0 < ratio < 1.6
     assert ratio == pytest.approx(B_RATIO, rel=0.05), (ratio, B_RATIO)
     assert Uh < Ui
@@ -69,10 +70,10 @@ def test_section10_energies(energies, record_property):
 
 def test_section10_mesh_independent(energies):
     r2 = energies[2.0]["hazard"].strain_energy_pJ / energies[2.0]["disc_y"].strain_energy_pJ
-    r1 = energies[1.0]["hazard"].strain_energy_pJ / energies[1.0]["disc_y"].strain_energy_pJ
+    r1 = energies[None]["hazard"].strain_energy_pJ / energies[None]["disc_y"].strain_energy_pJ
     assert r2 == pytest.approx(r1, rel=1e-3)
     for k in ("hazard", "disc_y", "disc_iso"):
-        assert energies[2.0][k].strain_energy_pJ == pytest.approx(energies[1.0][k].strain_energy_pJ, rel=2e-3)
+        assert energies[2.0][k].strain_energy_pJ == pytest.approx(energies[None][k].strain_energy_pJ, rel=2e-3)
 
 
 def test_hazard_energy_scales_with_sigma_and_lp():
@@ -85,7 +86,7 @@ def test_hazard_energy_scales_with_sigma_and_lp():
 
 
 def test_hazard_three_fold_symmetry(energies):
-    res = energies[1.0]["hazard"]
+    res = energies[None]["hazard"]
     U = res.displacement_vertices()
     umax = float(np.max(np.linalg.norm(U, axis=1)))
     assert np.isfinite(res.strain_energy_pJ) and res.strain_energy_pJ > 0
