@@ -183,3 +183,32 @@ def test_demo_end_to_end(tmp_path):
     assert f["sigma0_kPa"] == pytest.approx(t["sigma0_kPa"], rel=0.1)
     for sub in ("static_disc_isotropic", "static_hazard", "timecourse", "fit"):
         assert (out / sub).is_dir()
+
+
+def test_mesh_msh_has_named_physical_groups(tmp_path):
+    from optocell.mesh import write_msh
+    from optocell.patterns import hazard
+
+    p = write_msh(hazard(1000), tmp_path / "h.msh", 1.5)
+    text = p.read_text()
+    for name in ("adhesive", "non_adhesive", "motor_Omega1", "motor_Omega2", "motor_Omega3"):
+        assert f'"{name}"' in text
+
+
+def test_image_driven_disc_reproduces_motor_y(tmp_path, capsys):
+    """A disc mask + an actin image of fibres along y reproduce --motor y (issue 6) within 1 %."""
+    pytest.importorskip("skimage")
+    from optocell.imaging import write_image
+
+    px = 0.25
+    n = 200
+    yy, xx = np.mgrid[0:n, 0:n]
+    c = (n - 1) / 2
+    R = math.sqrt(1000 / math.pi) / px
+    write_image(tmp_path / "mask.png", (((xx - c) ** 2 + (yy - c) ** 2 <= R**2) * 255).astype(np.uint8))
+    write_image(tmp_path / "actin.tif", (128 + 100 * np.cos(2 * np.pi * xx / 8)).astype(np.uint16))
+    img = run_json(capsys, ["static", "--pattern-image", str(tmp_path / "mask.png"), "--pixel-size", str(px),
+                            "--actin", str(tmp_path / "actin.tif"), "--lp", "4", "--sigma-back", "4", "--json"])
+    ref = run_json(capsys, ["static", "--pattern", "disc", "--motor", "y", "--lp", "4", "--sigma-back", "4", "--json"])
+    assert img["strain_energy_pJ"] == pytest.approx(ref["strain_energy_pJ"], rel=0.01)
+    assert img["adhesive_area_um2"] == pytest.approx(1000, rel=0.01)

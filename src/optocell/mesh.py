@@ -180,7 +180,7 @@ def _tag(pattern: Pattern, points, triangles, pa_region, h, key, grading=1.0) ->
     return Mesh(points, triangles, adhesive, motor, pa, tuple(pattern.motor_regions), h, key, grading)
 
 
-def _gmsh_triangulate(pattern: Pattern, h: float, pa_region, grading: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+def _gmsh_triangulate(pattern: Pattern, h: float, pa_region, grading: float = 1.0, msh_path=None) -> tuple[np.ndarray, np.ndarray]:
     import gmsh
 
     with _gmsh_lock:
@@ -234,6 +234,10 @@ def _gmsh_triangulate(pattern: Pattern, h: float, pa_region, grading: float = 1.
                 if et == 2:  # 3-node triangle
                     tris.append(np.asarray(en, dtype=np.int64).reshape(-1, 3))
             tri_tags = np.concatenate(tris)
+            _physical_groups(gmsh, pattern, pa_region)
+            if msh_path is not None:
+                gmsh.option.setNumber("Mesh.SaveAll", 0)
+                gmsh.write(str(msh_path))
         finally:
             gmsh.model.remove()
             if not initialized:
@@ -258,6 +262,42 @@ def _gmsh_triangulate(pattern: Pattern, h: float, pa_region, grading: float = 1.
     tri[sgn < 0] = tri[sgn < 0][:, [0, 2, 1]]
     log.info("meshed %s: %d vertices, %d triangles (h = %g µm)", pattern.name, len(pts), len(tri), h)
     return np.ascontiguousarray(pts), np.ascontiguousarray(tri)
+
+
+def _physical_groups(gmsh, pattern: Pattern, pa_region) -> None:
+    """Named physical groups (adhesive, non_adhesive, one per motor region, pa) on the surfaces."""
+    groups: dict = {}
+    for dim, tag in gmsh.model.getEntities(2):
+        types, _, nodes = gmsh.model.mesh.getElements(dim, tag)
+        if not len(types):
+            continue
+        n0 = np.asarray(nodes[0][:3], dtype=np.int64)
+        xyz = np.array([gmsh.model.mesh.getNode(int(n))[0][:2] for n in n0])
+        c = xyz.mean(axis=0)[:, None]
+        if not pattern.in_cell(c)[0]:
+            continue
+        names = ["adhesive" if pattern.is_adhesive(c)[0] else "non_adhesive"]
+        names.append(f"motor_{pattern.motor_regions[int(pattern.motor_region(c)[0])]}")
+        if pa_region is not None and pa_region.contains(c)[0]:
+            names.append("pa")
+        for nm in names:
+            groups.setdefault(nm, []).append(tag)
+    for i, (nm, tags) in enumerate(sorted(groups.items()), start=1):
+        gmsh.model.addPhysicalGroup(2, tags, i, name=nm)
+
+
+def write_msh(pattern: Pattern, path, mesh_size_um: Optional[float] = None, pa_region: Optional[PARegion] = None,
+              grading: Optional[float] = None) -> Path:
+    """Write the gmsh mesh (MSH 4.1, named physical groups) of ``pattern`` to ``path``.
+
+    The triangulation is the same as :func:`build_mesh` (same options, deterministic mesher).
+    """
+    from .io.atomic import atomic_path
+
+    m = build_mesh(pattern, mesh_size_um, pa_region, grading)
+    with atomic_path(path) as tmp:
+        _gmsh_triangulate(pattern, m.mesh_size_um, pa_region, m.grading, msh_path=tmp)
+    return Path(path)
 
 
 def _add_shape(occ, s) -> int:

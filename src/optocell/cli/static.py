@@ -74,6 +74,10 @@ def write_outputs(out: Path, res, d: dict) -> None:
 
     write_json(out / "summary.json", d)
     write_static(out / "fields.xdmf", res)
+    from ..mesh import write_msh
+
+    m = res.system.mesh
+    write_msh(res.system.pattern, out / "mesh.msh", m.mesh_size_um, None, m.grading)
     static_figure(res, out / "static.png")
     R = math.sqrt(res.system.mesh.cell_area_um2 / math.pi)
     r = np.linspace(0.0, 0.999 * R, 200)
