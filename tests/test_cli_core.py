@@ -62,7 +62,7 @@ def test_static_out_writes_fields_and_figures(tmp_path, capsys):
     out = tmp_path / "st"
     assert main(["static", "--pattern", "donut", "--mesh-size", H, "--out", str(out)]) == 0
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["fields.xdmf", "radial.csv", "static.png", "summary.json"]
+    assert names == ["fields.xdmf", "mesh.msh", "radial.csv", "static.png", "summary.json"]
     import meshio
 
     with meshio.xdmf.TimeSeriesReader(str(out / "fields.xdmf")) as r:
