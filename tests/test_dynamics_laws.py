@@ -157,7 +157,9 @@ def test_viscous_run_in_from_rest(disc):
 
 def test_summary_elastic_rectangular_by_hand(disc):
     s0, tact, dt = 1.5, 100.0, 1.0
-    tc = simulate(disc, Protocol(SB, act.Rectangular(s0, tact), "elastic", -50.0, 400.0, dt))
+    # full backend: every plateau frame is bitwise identical, so the first one is the peak
+    # (the reduced backend's plateau differs by ~1 ulp between frames, see below)
+    tc = simulate(disc, Protocol(SB, act.Rectangular(s0, tact), "elastic", -50.0, 400.0, dt), backend="full")
     s = tc.summary()
     U1 = solve_static(disc, 1.0).strain_energy_pJ  # U_s per kPa²
     F1 = solve_static(disc, 1.0).total_force_nN
@@ -247,3 +249,41 @@ def test_law_aliases_and_bad_backend(disc):
         energy_trace(disc, "kelvin-voigt", [0.0, 1.0, 3.0], SB, [0.0, 0.0, 0.0])
     with pytest.raises(InputError, match=r"^model:"):
         energy_trace(disc, "plastic", [0.0, 1.0], SB, [0.0, 0.0])
+
+
+def test_summary_onset_and_no_return(disc):
+    """The baseline averages the frames before the profile's own onset t0; a pulse that is
+    still on at the end of the run has no half-return time."""
+    U1 = solve_static(disc, 1.0).strain_energy_pJ
+    prof = act.Rectangular(1.0, 500.0, t0_s=100.0)
+    tc = simulate(disc, Protocol(SB, prof, "elastic", -50.0, 300.0, 1.0), backend="full", with_force=False)
+    s = tc.summary()
+    assert s["baseline_strain_energy_pJ"] == pytest.approx(U1 * SB**2, rel=1e-12)
+    assert s["peak_time_s"] == 100.0
+    # reduced backend: same numbers to round-off, but on a flat top the argmax is decided by
+    # 1-ulp differences (measured: peak_time_s = 300 s instead of 100 s); only the plateau is robust
+    sr = simulate(disc, Protocol(SB, prof, "elastic", -50.0, 300.0, 1.0), backend="reduced", with_force=False).summary()
+    assert 100.0 <= sr["peak_time_s"] <= 300.0
+    assert sr["peak_strain_energy_pJ"] == pytest.approx(s["peak_strain_energy_pJ"], rel=1e-12)
+    assert s["peak_strain_energy_pJ"] == pytest.approx(U1 * (SB + 1.0) ** 2, rel=1e-12)
+    assert s["half_return_time_s"] is None and s["half_return_after_peak_s"] is None
+    assert s["final_over_baseline"] == pytest.approx(((SB + 1.0) / SB) ** 2, rel=1e-12)
+    # onset of a pulse train = its earliest pulse
+    train = act.PulseTrain((act.Rectangular(1.0, 10.0, t0_s=150.0), act.Rectangular(1.0, 10.0, t0_s=60.0)))
+    s2 = simulate(disc, Protocol(SB, train, "elastic", -50.0, 300.0, 1.0), backend="full", with_force=False).summary()
+    assert s2["peak_time_s"] == 60.0 and s2["half_return_time_s"] == 71.0
+
+
+@pytest.mark.xfail(strict=True, reason="timecourse.Protocol: a dt that does not divide t_end - t_start is accepted and "
+                   "n_steps = round((t_end - t_start)/dt) silently moves the last grid time off t_end (even past it), "
+                   "contradicting the documented grid t_N = t_end")
+@pytest.mark.parametrize("t_end, dt", [(10.0, 6.0), (1000.0, 0.7), (10.0, 3.0)])
+def test_protocol_grid_ends_at_t_end(t_end, dt):
+    try:
+        pr = Protocol(SB, t_start_s=0.0, t_end_s=t_end, dt_s=dt)
+    except InputError as exc:  # rejecting a non-dividing step is an acceptable fix
+        assert str(exc).startswith("dt:")
+        return
+    t = pr.times_s
+    assert t[-1] == pytest.approx(t_end, abs=1e-9 * t_end)
+    assert t.max() <= t_end + 1e-9 * t_end
