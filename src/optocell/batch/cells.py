@@ -467,7 +467,7 @@ def cell_task(task: dict) -> dict:
     trace = build_trace(o["pattern"], o["area_um2"], o["lp_um"], o["motor"], mesh_size_um=o["mesh_size_um"])
     fit = fit_curve(curve, trace, o["model"], o["profile"], dt_max_s=o["dt_max_s"], lp_um=o["lp_um"],
                     lp_stderr_um=o["lp_stderr_um"], lp_source=o["lp_source"], start=o["start"],
-                    free_background=o["free_background"], absolute_sigma=o["absolute_sigma"])
+                    free_background=o["free_background"], absolute_sigma=o["absolute_sigma"], quiet=True)
     con = fit.contract()
     st = fit.statistics
     res = {"cell_id": c["cell_id"], "condition": c["condition"], "status": "ok", "reason": ""}
@@ -610,6 +610,10 @@ def run_batch(source, out, base_options: Optional[dict] = None, conditions_map: 
 
     run_tasks(cell_task, tasks, engine, on_result=on_result)
     rows = [results[c.key] for c in cells]
+    n_warn = sum(1 for r in rows if r.get("status") == "ok" and r.get("warnings"))
+    if n_warn:
+        log.warning("%d of %d fitted cell(s) have fit warnings (identifiability, bounds): see the warnings column "
+                    "of cells.csv", n_warn, len(rows))
     res = BatchResult(out, rows, len(todo), len(reused), 0.0, engine.describe())
     res.written = write_tables(out, rows, options, plot=plot)
     res.wall_s = time.perf_counter() - t_start

@@ -67,9 +67,16 @@ class TaskError:
         return self.message if self.input_error else f"{self.type}: {self.message}"
 
 
-def init_worker() -> None:
-    """Worker initializer: one BLAS/OpenMP thread (idempotent; also called inside every task)."""
+def init_worker(log_level: Optional[int] = None) -> None:
+    """Worker initializer: one BLAS/OpenMP thread (idempotent; also called inside every task).
+
+    ``log_level``: the parent's level for the ``optocell`` loggers (a spawned worker has no
+    logging configuration of its own; warnings go to its stderr).
+    """
     global _WORKER_READY
+    if log_level is not None:
+        logging.basicConfig(level=log_level, format="%(levelname)s %(name)s [worker %(process)d]: %(message)s")
+        logging.getLogger("optocell").setLevel(log_level)
     if _WORKER_READY:
         return
     for k in THREAD_ENV:
@@ -227,7 +234,9 @@ class LocalEngine(Engine):
         for k in THREAD_ENV:
             os.environ[k] = "1"
         try:
-            with ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=init_worker) as pool:
+            level = logging.getLogger("optocell").getEffectiveLevel()
+            with ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=init_worker,
+                                     initargs=(level,)) as pool:
                 futs = {pool.submit(_worker_call, func, t): i for i, t in enumerate(tasks)}
                 _restore_env(saved)
                 saved = None
