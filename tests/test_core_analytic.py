@@ -235,3 +235,16 @@ def test_disc_1000_reference_numbers():
     assert d["strain_energy_pJ"] == pytest.approx(0.33101, abs=1e-5)  # Eq. 37 order: ~1 pJ scale
     assert d["total_force_nN"] == pytest.approx(364.159, abs=1e-3)
     assert d["edge_displacement_um"] == pytest.approx(float(u_eq10(r0, r0, LP, SIGMA, Cell())), rel=1e-12)
+
+
+@pytest.mark.parametrize("x0", [0.5, 1.0, 600.0])
+def test_no_jump_at_evaluation_branch_switches(x0):
+    """ζ switches to its power series below 0.5, β's ∫ s I1 uses series < 1 and quadrature > 600."""
+    e = 1e-12 * x0
+    for f in (analytic.zeta, analytic.beta):
+        lo, hi = f(x0 - e), f(x0 + e)
+        assert abs(hi - lo) / abs(hi) < 1e-11, (f.__name__, x0, hi / lo - 1)
+    # and the quadrature of the defining integrals on both sides of the x = 600 switch
+    for x in (599.0, 601.0):
+        assert analytic.strain_energy_pJ(x * LP, LP, SIGMA) == pytest.approx(quad_energy_pJ(x * LP, LP, SIGMA, Cell()), rel=1e-8)
+        assert analytic.total_force_nN(x * LP, LP, SIGMA) == pytest.approx(quad_force_nN(x * LP, LP, SIGMA, Cell()), rel=1e-8)

@@ -229,3 +229,62 @@ def test_empty_adhesive_region_raises():
         build_mesh(p, 2.0)
     msg = str(exc.value)
     assert msg.startswith("pattern:") and "adhesive" in msg, msg
+
+
+def test_hazard_hull_outline():
+    p = patterns.hazard(AREA, outline="hull")
+    # the disc minus three 30° circular segments R²/2 (θ - sin θ), θ = π/6 (-1.13 %)
+    seg = 0.5 * R**2 * (math.pi / 6 - math.sin(math.pi / 6))
+    assert p.cell_area_um2 == pytest.approx(AREA - 3 * seg, rel=1e-3)
+    assert p.cell_area_um2 < AREA
+    # the adhesive set is unchanged
+    q = pts((R - 1.0, 90.0), (R - 1.0, 30.0), (0.5 * R_IN, 210.0))
+    assert p.is_adhesive(q).tolist() == patterns.hazard(AREA).is_adhesive(q).tolist() == [True, False, True]
+    with pytest.raises(InputError, match=r"^hazard outline:"):
+        patterns.hazard(AREA, outline="square")
+
+
+def test_hazard_mesh_conforms_to_motor_region_cuts(hz, hz_mesh):
+    """Triangles never straddle the Ω1/Ω2/Ω3 cut lines (rays at 90°, 210°, 330°)."""
+    p = hz_mesh.points[hz_mesh.triangles]
+    inner = 0.9 * p + 0.1 * p.mean(axis=1, keepdims=True)
+    regs = np.stack([hz.motor_region(inner[:, k].T) for k in range(3)], axis=1)
+    assert np.all(regs == hz_mesh.motor_region[:, None])
+
+
+def test_pa_region_embedded_in_mesh():
+    from optocell.mesh import HalfPlane
+    from optocell.patterns import Circle
+
+    d = patterns.disc(AREA)
+    m = build_mesh(d, 1.0, pa_region=Circle(5.0))
+    # inscribed-polygon deficit (2π/N)²/6 with N ≈ 2π·5/h sides: -0.67 % at h = 1
+    assert m.areas[m.pa].sum() == pytest.approx(25 * math.pi, rel=1e-2)
+    c = m.points[m.triangles].mean(axis=1)
+    assert np.all(np.hypot(c[m.pa, 0], c[m.pa, 1]) < 5.0)
+    hp = build_mesh(d, 1.0, pa_region=HalfPlane(0.0, 0.0))
+    assert hp.areas[hp.pa].sum() == pytest.approx(0.5 * hp.cell_area_um2, rel=2e-3)
+    assert np.all(hp.points[hp.triangles][hp.pa][:, :, 0] <= 1e-9)  # conforming along x = 0
+    with pytest.raises(InputError, match=r"^pa_region:"):
+        build_mesh(d, 1.0, pa_region=Circle(2.0, 100.0, 100.0))
+    with pytest.raises(InputError, match=r"^grading:"):
+        build_mesh(d, 1.0, grading=0.5)
+
+
+@pytest.mark.parametrize("spec, angle", [("x", 0.0), ("y", 90.0), (30.0, 30.0), ("120", 120.0), (-60, -60.0)])
+def test_motor_specs_eq29(spec, angle):
+    mf = motor_field(spec, patterns.disc(AREA))
+    T = np.asarray(mf.region_tensors)[0]
+    p = math.radians(angle)
+    np.testing.assert_allclose(T, [[math.cos(p) ** 2, 0.5 * math.sin(2 * p)], [0.5 * math.sin(2 * p), math.sin(p) ** 2]], atol=1e-15)
+
+
+def test_motor_spec_errors():
+    with pytest.raises(InputError, match=r"^motor:"):
+        motor_field("diagonal", patterns.disc(AREA))
+    with pytest.raises(InputError, match=r"^motor:"):
+        motor_field("hazard", patterns.disc(AREA))
+    with pytest.raises(InputError, match=r"^motor:"):
+        motor_field("nan", patterns.disc(AREA))
+    np.testing.assert_array_equal(np.asarray(motor_field("isotropic", patterns.disc(AREA)).region_tensors)[0], np.eye(2))
+    assert motor_field(None, patterns.donut(AREA)).label == "y"  # Eq. 30 default for disc and donut
