@@ -287,3 +287,20 @@ def test_protocol_grid_ends_at_t_end(t_end, dt):
     t = pr.times_s
     assert t[-1] == pytest.approx(t_end, abs=1e-9 * t_end)
     assert t.max() <= t_end + 1e-9 * t_end
+
+
+def test_limits_of_the_relaxation_time():
+    """τ_c → 0 turns Kelvin-Voigt into the elastic solid (Section 2); τ_c → ∞ makes the Maxwell
+    fluid respond elastically on the time scale of a PA pulse."""
+    from optocell.params import Cell
+
+    pat = patterns.disc(1000.0)
+    pr = dict(sigma_back_kPa=SB, profile=DS_TABLE3, t_start_s=-50.0, t_end_s=400.0, dt_s=1.0)
+    el = simulate(build_system(pat, MODEL, "y", 2.0), Protocol(law="elastic", **pr), with_force=False).strain_energy_pJ
+    fast = Model(cell=Cell(eta_c=1e-6), lp=4.0)  # τ_c = 1e-7 s
+    kv = simulate(build_system(pat, fast, "y", 2.0), Protocol(law="kelvin-voigt", **pr), with_force=False).strain_energy_pJ
+    assert _rel(kv, el) < 1e-7  # measured 1.9e-9
+    slow = Model(cell=Cell(eta_c=1e9), lp=4.0)  # τ_c = 1e8 s
+    mx = simulate(build_system(pat, slow, "y", 2.0), Protocol(law="maxwell", run_in_s=1.0, **pr), with_force=False).strain_energy_pJ
+    # creep over the run is ~ t/τ_c ≈ 5e-6
+    assert _rel(mx, el) < 2e-5  # measured 2.4e-6 (creep ~ t/τ_c)
