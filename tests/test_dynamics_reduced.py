@@ -118,3 +118,20 @@ def test_local_pa_dt_change_reuses_model(disc_local, record_property):
     """A new step size on the same reduced model (new shift z = dt/τ) stays exact."""
     pr = Protocol(SB, PROFILES["rectangular"], "kelvin-voigt", -20.0, 300.0, 2.5)
     _compare(disc_local, pr, "local-kelvin-voigt-dt2.5", record_property)
+
+
+def test_hazard_local_pa(record_property):
+    s = build_system(patterns.hazard(1000.0), MODEL, "default", H, pa_region=HalfPlane(0.0, 0.0))
+    pr = Protocol(SB, PROFILES["double-sigmoid"], "kelvin-voigt", -50.0, 400.0, 1.0)
+    _compare(s, pr, "hazard-local-kelvin-voigt", record_property)
+
+
+@pytest.mark.parametrize("eta, dt", [(10.0, 1.0), (10.0, 2.0), (1e4, 1.0)], ids=["tau=dt", "tau<dt", "tau>>dt"])
+@pytest.mark.parametrize("law", ["viscous", "maxwell", "kelvin-voigt"])
+def test_step_size_edge_cases(law, eta, dt, record_property):
+    """τ_c = dt (the viscous shift z = dt/(τ-dt) is infinite), τ_c < dt (negative shift), τ_c ≫ dt."""
+    from optocell.params import Cell
+
+    s = build_system(patterns.disc(1000.0), Model(cell=Cell(eta_c=eta), lp=4.0), "y", H)
+    pr = Protocol(SB, PROFILES["double-sigmoid"], law, -50.0, 400.0, dt)
+    _compare(s, pr, f"edge-{law}-eta{eta:g}-dt{dt:g}", record_property)
