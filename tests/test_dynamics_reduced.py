@@ -135,3 +135,40 @@ def test_step_size_edge_cases(law, eta, dt, record_property):
     s = build_system(patterns.disc(1000.0), Model(cell=Cell(eta_c=eta), lp=4.0), "y", H)
     pr = Protocol(SB, PROFILES["double-sigmoid"], law, -50.0, 400.0, dt)
     _compare(s, pr, f"edge-{law}-eta{eta:g}-dt{dt:g}", record_property)
+
+
+def _snapshot_stresses(system, snaps):
+    from optocell import observables as obs
+
+    lam, mu = system.lame
+    out = []
+    for t, u, hist, tens in snaps:
+        T_el = np.full(system.mesh.n_triangles, np.atleast_1d(tens)[0])
+        out.append(obs.stress_per_element(system.ops, lam, mu, u, T_el, w_hist=hist))
+    return out
+
+
+@pytest.mark.parametrize("law", ["kelvin-voigt", "elastic"])
+def test_snapshots_agree_solids(disc, law):
+    pr = Protocol(SB, PROFILES["double-sigmoid"], law, -50.0, 400.0, 1.0)
+    f = simulate(disc, pr, backend="full", snapshot_every=100, with_force=False)
+    r = simulate(disc, pr, backend="reduced", snapshot_every=100, with_force=False)
+    assert [s[0] for s in f.snapshots] == [s[0] for s in r.snapshots] == [-50.0, 50.0, 150.0, 250.0, 350.0]
+    for a, b in zip(f.snapshots, r.snapshots):
+        assert np.max(np.abs(a[1] - b[1])) <= 1e-8 * np.max(np.abs(a[1]))
+        assert a[2] is None and b[2] is None
+    for Sa, Sb in zip(_snapshot_stresses(disc, f.snapshots), _snapshot_stresses(disc, r.snapshots)):
+        assert np.max(np.abs(Sa - Sb)) <= 1e-8 * np.max(np.abs(Sa))
+
+
+@pytest.mark.xfail(strict=True, reason="timecourse.simulate, reduced branch: Maxwell snapshots carry w = None instead of "
+                   "the history field (rm.run drops the modal w), so io.fields.write_time_series writes the passive "
+                   "stress as C ε(u) instead of C ε(w); measured stress error 2.5x-23x max|σ| vs the full backend")
+def test_snapshots_agree_maxwell(disc):
+    pr = Protocol(SB, PROFILES["double-sigmoid"], "maxwell", -50.0, 400.0, 1.0)
+    f = simulate(disc, pr, backend="full", snapshot_every=100, with_force=False)
+    r = simulate(disc, pr, backend="reduced", snapshot_every=100, with_force=False)
+    for a, b in zip(f.snapshots, r.snapshots):
+        assert np.max(np.abs(a[1] - b[1])) <= 1e-8 * np.max(np.abs(a[1]))  # u agrees (passes)
+    for Sa, Sb in zip(_snapshot_stresses(disc, f.snapshots), _snapshot_stresses(disc, r.snapshots)):
+        assert np.max(np.abs(Sa - Sb)) <= 1e-8 * np.max(np.abs(Sa))
