@@ -302,5 +302,4 @@ def test_limits_of_the_relaxation_time():
     assert _rel(kv, el) < 1e-7  # measured 1.9e-9
     slow = Model(cell=Cell(eta_c=1e9), lp=4.0)  # τ_c = 1e8 s
     mx = simulate(build_system(pat, slow, "y", 2.0), Protocol(law="maxwell", run_in_s=1.0, **pr), with_force=False).strain_energy_pJ
-    # creep over the run is ~ t/τ_c ≈ 5e-6
     assert _rel(mx, el) < 2e-5  # measured 2.4e-6 (creep ~ t/τ_c)
