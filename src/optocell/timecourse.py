@@ -121,7 +121,18 @@ def _loads(system: System, local: bool) -> np.ndarray:
     return np.column_stack([ops.f_motor, ops.f_pa]) if local else ops.f_motor[:, None]
 
 
-def simulate(
+def simulate(*args, **kw) -> "TimeCourse":
+    """Integrate ``protocol`` on ``system``; see the module docstring for the backends.
+
+    ``simulate(system, protocol, backend="auto", with_force=True, snapshot_every=0, progress=None)``
+    """
+    from .linalg import single_thread_blas
+
+    with single_thread_blas():
+        return _simulate(*args, **kw)
+
+
+def _simulate(
     system: System,
     protocol: Protocol,
     backend: str = "auto",
@@ -129,7 +140,6 @@ def simulate(
     snapshot_every: int = 0,
     progress: Optional[Callable[[int, int], None]] = None,
 ) -> TimeCourse:
-    """Integrate ``protocol`` on ``system``; see the module docstring for the backends."""
     if backend not in ("auto", "full", "reduced"):
         raise InputError(f"backend: must be auto, full or reduced, got {backend!r}")
     t = protocol.times_s
@@ -269,8 +279,11 @@ def energy_trace(system: System, law: str, t_grid_s, sigma_back_kPa: float, sigm
     h = system.tension_per_kPa
     T = ((float(sigma_back_kPa) + np.asarray(sigma_act_kPa, dtype=float)) * h)[:, None]
     n_run_in = int(math.ceil(3.0 * tau / dt - 1e-9)) if law in FLUIDS else 0
-    rm = reduced_model(system, local_pa=False)
-    return rm.energy_pJ(rm.run(law, tau, dt, T, n_run_in))
+    from .linalg import single_thread_blas
+
+    with single_thread_blas():
+        rm = reduced_model(system, local_pa=False)
+        return rm.energy_pJ(rm.run(law, tau, dt, T, n_run_in))
 
 
 def summarize(tc: TimeCourse) -> dict:
