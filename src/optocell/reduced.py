@@ -209,7 +209,8 @@ class ReducedModel:
             self.checked_shifts.add(key)
 
     # -- time stepping in modal coordinates ----------------------------------------
-    def run(self, law: str, tau: float, dt: float, tensions: np.ndarray, n_run_in: int = 0, check: bool = True) -> np.ndarray:
+    def run(self, law: str, tau: float, dt: float, tensions: np.ndarray, n_run_in: int = 0, check: bool = True,
+            with_history: bool = False):
         """Modal coordinates c (n_steps, m) for tensions (n_steps, J) on a uniform grid.
 
         Solids start from the equilibrium under ``tensions[0]``; fluids start at rest and run
@@ -217,19 +218,20 @@ class ReducedModel:
 
         With ``check`` the backward-Euler equations of the full FE model are evaluated with the
         reduced trajectory at sampled steps; the basis grows until their relative residual is
-        below ``traj_rtol`` (or :class:`ReducedModelError` is raised).
+        below ``traj_rtol`` (or :class:`ReducedModelError` is raised). ``with_history`` returns
+        ``(c, w)`` with the Maxwell history field w in modal coordinates (None for other laws).
         """
         self.ensure([math.inf] + _shifts(law, tau, dt))
         key = (law, round(tau, 12), round(dt, 12), tensions.shape[1])
         while True:
             c, w = self._integrate(law, tau, dt, tensions, n_run_in)
             if not check or key in self.trusted:
-                return c
+                return (c, w) if with_history else c
             res = self.trajectory_residual(law, tau, dt, c, w, tensions)
             if res <= self.traj_rtol:
                 self.trusted.add(key)
                 log.debug("reduced model trusted for %s: %d modes, trajectory residual %.2e", key, self.m, res)
-                return c
+                return (c, w) if with_history else c
             if self.breakdown or self.m >= MAX_BASIS:
                 raise ReducedModelError(
                     f"trajectory residual {res:.2e} > {self.traj_rtol:.0e} with {self.m} modes ({law}, dt={dt:g} s)")

@@ -59,6 +59,8 @@ class Protocol:
         require(t1 > t0, "t_end", f"must be later than t_start ({t0:g} s), got {t1:g}")
         n = (t1 - t0) / dt
         require(n <= MAX_STEPS, "dt", f"gives {n:.3g} steps; at most {MAX_STEPS} allowed")
+        require(abs(round(n) * dt - (t1 - t0)) <= 1e-9 * (t1 - t0), "dt",
+                f"must divide t_end - t_start = {t1 - t0:g} s into whole steps, got {dt:g} s")
         if self.run_in_s is not None:
             r = require_finite(self.run_in_s, "run_in")
             require(r >= 0, "run_in", f"must be ≥ 0 s, got {r:g}")
@@ -154,7 +156,7 @@ def _simulate(
     if chosen == "reduced":
         rm = reduced_model(system, local)
         try:
-            c = rm.run(protocol.law, tau, protocol.dt_s, T, n_run_in)
+            c, w_hist = rm.run(protocol.law, tau, protocol.dt_s, T, n_run_in, with_history=True)
         except ReducedModelError as exc:
             if backend == "reduced":
                 raise
@@ -167,7 +169,8 @@ def _simulate(
             F = _force_from_modes(system, rm, c)
         if snapshot_every:
             for n in range(0, len(t), snapshot_every):
-                snaps.append((float(t[n]), rm.Phi @ c[n], None, T[n]))
+                w_n = None if w_hist is None else rm.Phi @ w_hist[n]
+                snaps.append((float(t[n]), rm.Phi @ c[n], w_n, T[n]))
         info = {"modes": rm.m, "reduced_residual_rtol": rm.rtol}
     else:
         U, F, snaps = _full(system, protocol, T, n_run_in, with_force, snapshot_every, progress)
