@@ -25,6 +25,7 @@ lp = [2.0, 4.0, 8.0]
 [base]
 pattern = "disc"
 motor = "isotropic"
+profile = "none"
 sigma_back = 1.0
 mesh_size = 1.5
 """

@@ -22,6 +22,7 @@ lp = [2, 4]
 pattern = "disc"
 sigma_back = 3.0
 motor = "isotropic"
+profile = "none"
 mesh_size = 1.5
 """
 
@@ -68,7 +69,7 @@ def test_grid_static_sweep_matches_analytic_disc(tmp_path):
         assert c in cols, c
     assert [(float(r["area_um2"]), float(r["lp_um"])) for r in rows] == [(300, 2), (300, 4), (600, 2), (600, 4)]
     for r in rows:
-        assert r["status"] == "ok" and r["backend"] == "static"
+        assert r["status"] == "ok" and r["backend_used"] == "static"
         U, F = float(r["baseline_strain_energy_pJ"]), float(r["baseline_total_force_nN"])
         assert float(r["peak_strain_energy_pJ"]) == U and float(r["relative_increase"]) == 0.0
         R, lp = float(r["radius_um"]), float(r["lp_um"])
@@ -107,11 +108,13 @@ BAD = [
     ('[sweep]\nmode = "list"\n', r"^runs: "),
     ('[sweep]\nmode = "list"\n[[runs]]\nlp = "long"\n', r"^runs\[0\]\.lp: "),
     ('[sweep]\nmode = "list"\n[[runs]]\narea = 500\n[[runs]]\nmodel = "plastic"\n', r"^runs\[1\]\.model: "),
-    ('[sweep]\nmode = "list"\n[[runs]]\nprofile = "double-sigmoid"\nsigma0 = 1\n', r"^run 0 .*t_act: required"),
+    ('[sweep]\nmode = "list"\n[[runs]]\npa_region = "circle:1"\n', r"^runs\[0\]\.pa_region: expected disc:CX,CY,R"),
+    ('[sweep]\nmode = "list"\n[[runs]]\nsigma0_kPa = -1\n', r"^runs\[0\]\.sigma0_kPa: must be a finite number ≥ 0"),
+    ('[sweep]\nmode = "list"\n[[runs]]\nfields = true\n', r"^runs\[0\]\.fields: unknown option"),
     ('[sweep]\nmode = "list"\n[base]\nprofile = "double-sigmoid"\nsigma0 = 1\nt_act = 50\ntau_act = 10\n'
      'tau_rel = 20\n[[runs]]\nt_rel = 10\n', r"^runs\[0\]\.t_rel: must be > t_act_s"),
     ('[sweep]\nmode = "list"\n[[runs]]\nmesh_size = 50\n', r"^runs\[0\]\.mesh_size: must lie in"),
-    ('[sweep]\nmode = "list"\n[[runs]]\nnu_c = 0.7\n', r"^runs\[0\]\.nu_c: must be a Poisson ratio"),
+    ('[sweep]\nmode = "list"\n[[runs]]\nnu_c = 0.7\n', r"^runs\[0\]\.nu_c: Poisson ratio must lie in"),
     ('[sweep]\nmode = "list"\n[[runs]]\nt_end = -500\n', r"^runs\[0\]\.t_end: must be later"),
     ('[base]\narea = 1\n', r"^sweep: missing \[sweep\]"),
     ('[sweep]\nmode = "list"\n[[runs]]\narea = 500\n[extra]\n', r"^extra: unknown top-level key"),
