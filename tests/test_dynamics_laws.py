@@ -274,9 +274,6 @@ def test_summary_onset_and_no_return(disc):
     assert s2["peak_time_s"] == 60.0 and s2["half_return_time_s"] == 71.0
 
 
-@pytest.mark.xfail(strict=True, reason="timecourse.Protocol: a dt that does not divide t_end - t_start is accepted and "
-                   "n_steps = round((t_end - t_start)/dt) silently moves the last grid time off t_end (even past it), "
-                   "contradicting the documented grid t_N = t_end")
 @pytest.mark.parametrize("t_end, dt", [(10.0, 6.0), (1000.0, 0.7), (10.0, 3.0)])
 def test_protocol_grid_ends_at_t_end(t_end, dt):
     try:

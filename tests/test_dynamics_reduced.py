@@ -161,9 +161,6 @@ def test_snapshots_agree_solids(disc, law):
         assert np.max(np.abs(Sa - Sb)) <= 1e-8 * np.max(np.abs(Sa))
 
 
-@pytest.mark.xfail(strict=True, reason="timecourse.simulate, reduced branch: Maxwell snapshots carry w = None instead of "
-                   "the history field (rm.run drops the modal w), so io.fields.write_time_series writes the passive "
-                   "stress as C ε(u) instead of C ε(w); measured stress error 2.5x-23x max|σ| vs the full backend")
 def test_snapshots_agree_maxwell(disc):
     pr = Protocol(SB, PROFILES["double-sigmoid"], "maxwell", -50.0, 400.0, 1.0)
     f = simulate(disc, pr, backend="full", snapshot_every=100, with_force=False)

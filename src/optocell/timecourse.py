@@ -103,7 +103,7 @@ class TimeCourse:
     protocol: Protocol
     backend: str
     info: dict = field(default_factory=dict)
-    snapshots: list = field(default_factory=list)  # [(t_s, u, w_or_None, tension_bck, tension_act)]
+    snapshots: list = field(default_factory=list)  # [(t_s, u, w_or_None, tensions)]; w: Maxwell history field
 
     def summary(self) -> dict:
         return summarize(self)
@@ -305,10 +305,10 @@ def summarize(tc: TimeCourse) -> dict:
         pre[0] = True
     base = float(np.mean(U[pre]))
     post = ~pre
-    if np.any(post):
-        i_peak = int(np.flatnonzero(post)[np.argmax(U[post])])
-    else:
-        i_peak = int(np.argmax(U))
+    idx = np.flatnonzero(post) if np.any(post) else np.arange(len(t))
+    top = float(np.max(U[idx]))
+    # first frame of the maximum (a plateau must not be decided by round-off)
+    i_peak = int(idx[np.flatnonzero(U[idx] >= top - 1e-12 * abs(top))[0]])
     peak = float(U[i_peak])
     half = base + 0.5 * (peak - base)
     after = np.flatnonzero((np.arange(len(t)) > i_peak) & (U <= half))
