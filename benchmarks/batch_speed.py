@@ -1,6 +1,6 @@
 """Batch-fit speed: N synthetic cells fitted with the local process engine (issue 7).
 
-    python benchmarks/batch_speed.py [--cells 100] [--workers 2] [--area 1000] [--mesh-size 1.0]
+    python benchmarks/batch_speed.py [--cells 100] [--workers 2] [--area 1000] [--mesh-size UM]
 
 Cells: Table 2/3 Disc 1000 µm²-like parameters (l_p 3.75 µm, σ_back 3.91 kPa, double sigmoid
 σ0 1.8 kPa, t_act 79 s, t_rel 416 s, τ_act 33 s, τ_rel 60 s), each varied by 10 %, simulated
@@ -29,7 +29,7 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=default_workers())
     ap.add_argument("--area", type=float, default=1000.0)
     ap.add_argument("--lp", type=float, default=3.75)
-    ap.add_argument("--mesh-size", type=float, default=1.0)
+    ap.add_argument("--mesh-size", type=float, default=None, help="FE mesh size [µm] (default: the mesh module's)")
     ap.add_argument("--keep", metavar="DIR", help="write into DIR instead of a temporary folder")
     a = ap.parse_args(argv)
 
@@ -53,7 +53,7 @@ def main(argv=None) -> int:
                 if r["status"] == "ok"]
         fit_times = [r["fit_time_s"] for r in res.rows if r.get("fit_time_s")]
         print(f"cells: {a.cells} ({res.cells_ok} ok, {res.cells_failed} failed); disc {a.area:g} µm², "
-              f"mesh {a.mesh_size:g} µm, {a.workers} worker process(es)")
+              f"mesh {'default' if a.mesh_size is None else f'{a.mesh_size:g} µm'}, {a.workers} worker process(es)")
         print(f"data generation: {t_gen:.2f} s")
         print(f"batch wall time: {wall:.2f} s ({wall / a.cells * 1e3:.0f} ms per cell; median fit in a worker "
               f"{statistics.median(fit_times):.3f} s)")

@@ -94,6 +94,12 @@ def test_resume_fits_nothing_new_and_options_change_refits(data, tmp_path):
     assert (again.cells_fitted, again.cells_reused) == (0, 5)
     assert {f.name: f.stat().st_mtime_ns for f in files} == mtimes
     assert all(json.loads(f.read_text())["n_fits"] == 1 for f in files)
+    # an unreadable per-cell file (e.g. written by something else than the atomic writer) is refitted, alone
+    (tmp_path / "cells" / "cell001.json").write_text('{"cell_id": "cell0')
+    again = run_batch(path, tmp_path, OPTS, plot=False)
+    assert (again.cells_fitted, again.cells_reused) == (1, 4)
+    assert json.loads((tmp_path / "cells" / "cell001.json").read_text())["status"] == "ok"
+    mtimes = {f.name: f.stat().st_mtime_ns for f in files}
     # a torn/partial cells.csv is rebuilt from the JSON files
     (tmp_path / "cells.csv").write_text("cell_id,cond")
     run_batch(path, tmp_path, OPTS, plot=False)
