@@ -311,18 +311,27 @@ class DaskEngine(Engine):
         client = self._connect()
         futs = client.map(_worker_call, [func] * len(tasks), tasks, pure=False)
         index = {f.key: i for i, f in enumerate(futs)}
+        lost = []
         try:
             for f in as_completed(futs):
                 i = index[f.key]
                 try:
                     res = f.result()
-                except Exception as exc:  # worker lost etc.: the task fails, the batch goes on
-                    res = TaskError(type(exc).__name__, str(exc) or type(exc).__name__, traceback.format_exc())
-                f.release()
+                except Exception as exc:
+                    # not the task's own error (those come back as TaskError values): a lost worker,
+                    # a broken connection. Nothing is recorded for this task, so a re-run retries it.
+                    lost.append(f"{type(exc).__name__}: {exc}")
+                    log.error("task %d lost on the Dask cluster: %s", i, lost[-1])
+                    continue
+                finally:
+                    f.release()
                 yield i, res
         except BaseException:
             client.cancel(futs)
             raise
+        if lost:
+            raise RuntimeError(f"{len(lost)} task(s) lost on the Dask cluster (first: {lost[0]}); the finished "
+                               "ones are saved, re-run the same command to resume")
 
     def describe(self):
         d = {"engine": self.name, "scheduler": self.scheduler}

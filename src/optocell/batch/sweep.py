@@ -432,7 +432,16 @@ def run_sweep(config, out, engine=None, progress: Optional[Callable[[int, int], 
             progress(done[0], len(runs))
 
     log.info("sweep: %d run(s) on engine %s", len(runs), engine.name)
-    run_tasks(sweep_task, tasks, engine, on_result=on_result)
+    try:
+        run_tasks(sweep_task, tasks, engine, on_result=on_result)
+    except RuntimeError as exc:  # tasks lost on a cluster: keep the finished runs, mark the others failed
+        if all(r is None for r in rows):
+            raise
+        log.error("%s", exc)
+        for i, r in enumerate(rows):
+            if r is None:
+                rows[i] = {"run": runs[i]["run"], "label": runs[i]["label"], "inputs": runs[i]["inputs"],
+                           "status": "failed", "reason": f"lost on the cluster: {exc}"}
     swept = swept_inputs(runs)
     res = SweepResult(out, rows, swept, 0.0, engine.describe())
     out.mkdir(parents=True, exist_ok=True)
