@@ -115,7 +115,9 @@ class FitOptions:
         d = self.to_dict()
         if pa_time_s != "option":
             d["pa_time_s"] = pa_time_s
-        payload = {"options": d, "optocell": __version__, "result_version": RESULT_VERSION}
+        from ..mesh import _MESHER_VERSION
+
+        payload = {"options": d, "optocell": __version__, "mesher": _MESHER_VERSION, "result_version": RESULT_VERSION}
         return hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode()).hexdigest()
 
     def cell_sha256(self, cell: "CellData") -> str:

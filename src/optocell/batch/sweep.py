@@ -16,7 +16,7 @@ Config (TOML)::
 or ``mode = "list"`` with one ``[[runs]]`` table per run (each merged over ``[base]``).
 
 Options: every option of ``optocell simulate`` (the shared table
-:data:`optocell.cli.options.OPTIONS`, with its defaults), under its short name (``area``,
+:data:`optocell.io.config.OPTIONS`, with its defaults), under its short name (``area``,
 ``lp``, ``sigma_back``, ``sigma0``, ``t_act``, ``mesh_size``, ``bond_spacing``, ...) or its
 config key with the unit (``area_um2``, ``lp_um``, ``sigma_back_kPa``, ``sigma0_kPa``,
 ``d_um``, ...), plus ``preset`` (``optocell.fit.presets``). Resolution: defaults < preset <
@@ -65,7 +65,7 @@ DERIVED_COLUMNS = ("lp_effective_um", "radius_um", "r0_over_lp", "Y_nN_per_um3",
 
 # --------------------------------------------------------------------------- option table
 def _table():
-    from ..cli import options
+    from ..io import config as options
 
     return options
 
@@ -218,7 +218,7 @@ def _fmt(v) -> str:
 
 def _build(v: dict):
     """Library objects of one run, exactly as ``optocell simulate`` builds them (no mesh)."""
-    from ..cli.build import build_model, build_motor, build_pa_region, build_pattern, build_profile
+    from ..io.build import build_model, build_motor, build_pa_region, build_pattern, build_profile
     from ..timecourse import Protocol
 
     model = build_model(v)

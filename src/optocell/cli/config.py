@@ -50,7 +50,7 @@ def run_validate(args) -> int:
     # build the objects (patterns, profiles, protocol) to catch range errors, without meshing
     values = {o.dest: o.default for o in options.OPTIONS if cmd in o.commands}
     values.update(cfg)
-    from .build import build_model, build_pattern, build_profile
+    from ..io.build import build_model, build_pattern, build_profile
 
     build_model(values)
     build_pattern(values)

@@ -39,7 +39,7 @@ def resolve_values(args) -> dict:
 def build(v: dict):
     from ..system import build_system
     from ..timecourse import Protocol
-    from .build import build_model, build_motor, build_pa_region, build_pattern, build_profile
+    from ..io.build import build_model, build_motor, build_pa_region, build_pattern, build_profile
 
     model = build_model(v)
     pattern = build_pattern(v)

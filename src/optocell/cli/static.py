@@ -23,7 +23,7 @@ def solve_from_values(v: dict):
     from .. import analytic, scaling
     from ..static import solve_static
     from ..system import build_system
-    from .build import build_model, build_motor, build_pattern
+    from ..io.build import build_model, build_motor, build_pattern
 
     model = build_model(v)
     pattern = build_pattern(v)

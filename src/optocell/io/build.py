@@ -1,4 +1,4 @@
-"""Turn resolved option values (see :mod:`optocell.cli.options`) into library objects."""
+"""Turn resolved option values (see :mod:`optocell.io.config`) into library objects."""
 
 from __future__ import annotations
 
