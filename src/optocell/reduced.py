@@ -239,32 +239,34 @@ class ReducedModel:
             self._modes()
 
     def trajectory_residual(self, law, tau, dt, c, w, tensions, n_samples: int = 48) -> float:
-        """Max relative residual of the full-space backward-Euler equations along (c, w)."""
+        """Max relative residual of the full-space backward-Euler equations along (c, w).
+
+        Evaluated at ``n_samples`` steps spread over the run (and the last one), with block
+        sparse products (one per operator).
+        """
         nsteps = c.shape[0]
         if nsteps < 2:
             return 0.0
         idx = np.unique(np.r_[np.linspace(1, nsteps - 1, n_samples).astype(int), nsteps - 1])
         Phi = self.Phi
         K, A, MY = self.K, self.A, self.system.M_Y
-        worst = 0.0
-        for n in idx:
-            u1 = Phi @ c[n]
-            F = self.loads @ tensions[n]
-            if law == "elastic":
-                r, ref = A @ u1 + F, F
-            elif law == "kelvin-voigt":
-                u0 = Phi @ c[n - 1]
-                r, ref = tau * (K @ (u1 - u0)) + dt * (A @ u1) + dt * F, dt * F
+        U1 = Phi @ c[idx].T  # (n, s)
+        F = self.loads @ tensions[idx].T  # (n, s)
+        if law == "elastic":
+            R, ref = A @ U1 + F, F
+        else:
+            U0 = Phi @ c[idx - 1].T
+            if law == "kelvin-voigt":
+                R, ref = tau * (K @ (U1 - U0)) + dt * (A @ U1) + dt * F, dt * F
             elif law == "viscous":
-                u0 = Phi @ c[n - 1]
-                r, ref = tau * (K @ (u1 - u0)) + dt * (MY @ u1) + dt * F, dt * F
+                R, ref = tau * (K @ (U1 - U0)) + dt * (MY @ U1) + dt * F, dt * F
             else:
                 a = tau / (tau + dt)
-                u0 = Phi @ c[n - 1]
-                w0 = Phi @ w[n - 1]
-                r, ref = a * (K @ u1) + MY @ u1 + F + a * (K @ (w0 - u0)), F
-            worst = max(worst, float(np.linalg.norm(r) / max(np.linalg.norm(ref), 1e-300)))
-        return worst
+                W0 = Phi @ w[idx - 1].T
+                R, ref = a * (K @ (U1 + W0 - U0)) + MY @ U1 + F, F
+        num = np.sqrt(np.einsum("ij,ij->j", R, R))
+        den = np.maximum(np.sqrt(np.einsum("ij,ij->j", ref, ref)), 1e-300)
+        return float(np.max(num / den))
 
     def _integrate(self, law, tau, dt, tensions, n_run_in):
         kappa = self.kappa
