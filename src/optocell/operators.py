@@ -73,16 +73,78 @@ class Operators:
         return P, b.dx.ravel()
 
 
+def _local(basis):
+    """Per-element data of a vector P2 basis: gradients (nb,2,2,nel,nq), values, weights, DOFs."""
+    nb = basis.Nbfun
+    G = np.stack([np.asarray(basis.basis[j][0].grad) for j in range(nb)])
+    V = np.stack([np.asarray(basis.basis[j][0]) for j in range(nb)])
+    return G, V, np.asarray(basis.dx), np.asarray(basis.element_dofs)
+
+
+def _to_csr(Ke: np.ndarray, dofs: np.ndarray, n: int) -> sp.csr_matrix:
+    """Sum element matrices Ke (nel, nb, nb) with local→global ``dofs`` (nb, nel) into CSR."""
+    nel, nb, _ = Ke.shape
+    d = dofs.T  # (nel, nb)
+    rows = np.broadcast_to(d[:, :, None], (nel, nb, nb)).ravel()
+    cols = np.broadcast_to(d[:, None, :], (nel, nb, nb)).ravel()
+    M = sp.csr_matrix((Ke.ravel(), (rows, cols)), shape=(n, n))
+    M.sum_duplicates()
+    return M
+
+
 def assemble(mesh: Mesh, motor: MotorField) -> Operators:
-    """Assemble every operator of ``mesh`` with motor field ``motor`` (done once per pair)."""
-    from skfem import Basis, BilinearForm, ElementTriP2, ElementVector, LinearForm, asm
-    from skfem.helpers import ddot, dot, sym_grad, trace
+    """Assemble every operator of ``mesh`` with motor field ``motor`` (done once per pair).
+
+    The forms are those of the module docstring; they are evaluated directly from the basis
+    data of scikit-fem (element matrices by ``einsum``, one sparse conversion per operator),
+    which is about 2x faster than one ``asm`` call per form and gives the same matrices to
+    round-off (tested against ``skfem.asm``).
+    """
+    from skfem import Basis, ElementTriP2, ElementVector
 
     m = mesh.skfem
     e = ElementVector(ElementTriP2())
     basis = Basis(m, e, intorder=INTORDER_STIFF)
     adh_idx = np.flatnonzero(mesh.adhesive)
     basis_adh = Basis(m, e, intorder=INTORDER_MASS, elements=adh_idx)
+    n = basis.N
+
+    G, _, w, dofs = _local(basis)
+    div = G[:, 0, 0] + G[:, 1, 1]  # (nb, nel, nq)
+    eps = 0.5 * (G + G.transpose(0, 2, 1, 3, 4))  # (nb, 2, 2, nel, nq)
+    K_lam = _to_csr(np.einsum("ieq,jeq,eq->eij", div, div, w, optimize=True), dofs, n)
+    K_mu = _to_csr(2.0 * np.einsum("iabeq,jabeq,eq->eij", eps, eps, w, optimize=True), dofs, n)
+    _, Va, wa, dofs_a = _local(basis_adh)
+    M_adh = _to_csr(np.einsum("iaeq,jaeq,eq->eij", Va, Va, wa, optimize=True), dofs_a, n)
+
+    lbasis = basis
+    if motor.tensor_func is not None:  # a pointwise field (e.g. from an image): integrate it more accurately
+        lbasis = Basis(m, e, intorder=INTORDER_MASS)
+        G, _, w, dofs = _local(lbasis)
+        eps = 0.5 * (G + G.transpose(0, 2, 1, 3, 4))
+    xq = np.asarray(lbasis.global_coordinates())  # (2, nel, nq)
+    nel, nq = xq.shape[1:]
+    region = np.repeat(mesh.motor_region[:, None], nq, axis=1).ravel()
+    N = motor.tensors_at(xq.reshape(2, -1), region).reshape(2, 2, nel, nq)
+    fe = np.einsum("abeq,iabeq,eq->ie", N, eps, w, optimize=True)  # (nb, nel)
+    f_motor = np.bincount(dofs.ravel(), weights=fe.ravel(), minlength=n)
+    if np.all(mesh.pa):
+        f_pa = f_motor.copy()
+    else:
+        f_pa = np.bincount(dofs.ravel(), weights=(fe * mesh.pa[None, :]).ravel(), minlength=n)
+    log.info("assembled %d DOFs (%d triangles, %d adhesive)", n, nel, len(adh_idx))
+    return Operators(mesh, motor, K_lam, K_mu, M_adh, f_motor, f_pa, n, basis, basis_adh)
+
+
+def assemble_reference(mesh: Mesh, motor: MotorField):
+    """The same operators with ``skfem.asm`` and UFL-like forms (used to test :func:`assemble`)."""
+    from skfem import Basis, BilinearForm, ElementTriP2, ElementVector, LinearForm, asm
+    from skfem.helpers import ddot, dot, sym_grad, trace
+
+    m = mesh.skfem
+    e = ElementVector(ElementTriP2())
+    basis = Basis(m, e, intorder=INTORDER_STIFF if motor.tensor_func is None else INTORDER_MASS)
+    basis_adh = Basis(m, e, intorder=INTORDER_MASS, elements=np.flatnonzero(mesh.adhesive))
 
     @BilinearForm
     def a_lam(u, v, w):
@@ -100,20 +162,14 @@ def assemble(mesh: Mesh, motor: MotorField) -> Operators:
     def l_motor(v, w):
         return ddot(w["N"], sym_grad(v))
 
-    K_lam = asm(a_lam, basis).tocsr()
-    K_mu = asm(a_mu, basis).tocsr()
-    if motor.tensor_func is not None:  # a pointwise field (e.g. from an image): integrate it more accurately
-        basis = Basis(m, e, intorder=INTORDER_MASS)
-    M_adh = asm(a_mass, basis_adh).tocsr()
-    xq = np.asarray(basis.global_coordinates())  # (2, nel, nq)
+    xq = np.asarray(basis.global_coordinates())
     nel, nq = xq.shape[1:]
     region = np.repeat(mesh.motor_region[:, None], nq, axis=1).ravel()
     N = motor.tensors_at(xq.reshape(2, -1), region).reshape(2, 2, nel, nq)
-    f_motor = asm(l_motor, basis, N=N)
-    if np.all(mesh.pa):
-        f_pa = f_motor.copy()
-    else:
-        Npa = N * mesh.pa[None, None, :, None]
-        f_pa = asm(l_motor, basis, N=Npa)
-    log.info("assembled %d DOFs (%d triangles, %d adhesive)", basis.N, nel, len(adh_idx))
-    return Operators(mesh, motor, K_lam, K_mu, M_adh, f_motor, f_pa, basis.N, basis, basis_adh)
+    return {
+        "K_lam": asm(a_lam, basis).tocsr(),
+        "K_mu": asm(a_mu, basis).tocsr(),
+        "M_adh": asm(a_mass, basis_adh).tocsr(),
+        "f_motor": asm(l_motor, basis, N=N),
+        "f_pa": asm(l_motor, basis, N=N * mesh.pa[None, None, :, None]),
+    }
