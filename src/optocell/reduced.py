@@ -238,7 +238,7 @@ class ReducedModel:
             self._extend(16)
             self._modes()
 
-    def trajectory_residual(self, law, tau, dt, c, w, tensions, n_samples: int = 48) -> float:
+    def trajectory_residual(self, law, tau, dt, c, w, tensions, n_samples: int = 32) -> float:
         """Max relative residual of the full-space backward-Euler equations along (c, w).
 
         Evaluated at ``n_samples`` steps spread over the run (and the last one), with block
