@@ -212,3 +212,16 @@ def test_image_driven_disc_reproduces_motor_y(tmp_path, capsys):
     ref = run_json(capsys, ["static", "--pattern", "disc", "--motor", "y", "--lp", "4", "--sigma-back", "4", "--json"])
     assert img["strain_energy_pJ"] == pytest.approx(ref["strain_energy_pJ"], rel=0.01)
     assert img["adhesive_area_um2"] == pytest.approx(1000, rel=0.01)
+
+
+def test_top_level_api_docstring_example():
+    import optocell as oc
+
+    system = oc.build_system(oc.disc(1000), oc.Model(lp=3.75), motor="y", mesh_size_um=1.5)
+    U = oc.solve_static(system, 3.91).strain_energy_pJ
+    tc = oc.simulate(system, oc.Protocol(3.91, oc.DoubleSigmoid(1.8, 79, 416, 33, 60), "kelvin-voigt"))
+    s = tc.summary()
+    assert s["baseline_strain_energy_pJ"] == pytest.approx(U, rel=1e-10)
+    assert s["peak_strain_energy_pJ"] > 2 * U
+    with pytest.raises(AttributeError):
+        oc.not_a_thing  # noqa: B018
