@@ -218,16 +218,9 @@ def _fmt(v) -> str:
 
 def _build(v: dict):
     """Library objects of one run, exactly as ``optocell simulate`` builds them (no mesh)."""
-    from ..io.build import build_model, build_motor, build_pa_region, build_pattern, build_profile
-    from ..timecourse import Protocol
+    from ..io.build import build_simulation
 
-    model = build_model(v)
-    pattern = build_pattern(v)
-    motor = build_motor(v, pattern)
-    profile = build_profile(v)
-    pa = build_pa_region(v)
-    protocol = Protocol(v["sigma_back"], profile, v["model"], v["t_start"], v["t_end"], v["dt"], v["run_in"])
-    return model, pattern, motor, profile, pa, protocol
+    return build_simulation(v)
 
 
 def _resolve_run(i: int, given: dict, label: str) -> dict:

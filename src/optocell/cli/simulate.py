@@ -37,18 +37,12 @@ def resolve_values(args) -> dict:
 
 
 def build(v: dict):
+    from ..io.build import build_simulation
     from ..system import build_system
-    from ..timecourse import Protocol
-    from ..io.build import build_model, build_motor, build_pa_region, build_pattern, build_profile
 
-    model = build_model(v)
-    pattern = build_pattern(v)
-    motor = build_motor(v, pattern)
-    profile = build_profile(v)
-    pa = build_pa_region(v)
     if v["fields_every"] < 1:
         raise InputError(f"--fields-every: must be ≥ 1, got {v['fields_every']}")
-    protocol = Protocol(v["sigma_back"], profile, v["model"], v["t_start"], v["t_end"], v["dt"], v["run_in"])
+    model, pattern, motor, _, pa, protocol = build_simulation(v)
     system = build_system(pattern, model, motor, v["mesh_size"], pa_region=pa, mesh_grading=v["mesh_grading"])
     return system, protocol
 

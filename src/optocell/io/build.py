@@ -111,3 +111,17 @@ def build_pa_region(v: dict):
         pass
     raise InputError(
         f"--pa-region: expected disc:CX,CY,R (R > 0) | half:ANGLE_DEG,OFFSET | polygon:FILE.csv, got {spec!r}")
+
+
+def build_simulation(v: dict):
+    """Every library object of one ``simulate`` run, without meshing:
+    ``(model, pattern, motor, profile, pa_region, protocol)``."""
+    from ..timecourse import Protocol
+
+    model = build_model(v)
+    pattern = build_pattern(v)
+    motor = build_motor(v, pattern)
+    profile = build_profile(v)
+    pa = build_pa_region(v)
+    protocol = Protocol(v["sigma_back"], profile, v["model"], v["t_start"], v["t_end"], v["dt"], v["run_in"])
+    return model, pattern, motor, profile, pa, protocol
