@@ -228,16 +228,9 @@ def resolve_options(pattern=None, area_um2=None, lp_um=None, motor=None, model=N
 
 def read_conditions(path) -> dict:
     """The ``--conditions`` TOML map → ``{condition: {key: value}}`` (validated keys)."""
-    import tomllib
+    from ..io.config import read_toml
 
-    p = Path(path)
-    if not p.is_file():
-        raise InputError(f"--conditions: file not found: {p}")
-    try:
-        doc = tomllib.loads(p.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"--conditions: not valid TOML ({str(exc).splitlines()[0]})") from None
-    return check_conditions(doc)
+    return check_conditions(read_toml(path, "--conditions"))
 
 
 def check_conditions(doc: Mapping) -> dict:

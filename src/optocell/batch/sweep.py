@@ -269,16 +269,9 @@ def _resolve_run(i: int, given: dict, label: str) -> dict:
 
 def load_sweep_config(path) -> list:
     """Read and validate a sweep TOML file → list of runs (see :func:`check_sweep_config`)."""
-    import tomllib
+    from ..io.config import read_toml
 
-    p = Path(path)
-    if not p.is_file():
-        raise InputError(f"CONFIG: file not found: {p}")
-    try:
-        doc = tomllib.loads(p.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"CONFIG: not valid TOML ({str(exc).splitlines()[0]})") from None
-    return check_sweep_config(doc)
+    return check_sweep_config(read_toml(path, "CONFIG"))
 
 
 # --------------------------------------------------------------------------- one run (task)

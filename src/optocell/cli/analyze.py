@@ -120,6 +120,16 @@ def _report(args, result: dict, keys, written):
         print(f"wrote {len(written)} file(s) to {args.out}: {', '.join(Path(w).name for w in written)}")
 
 
+def _print_tests(res, written, out) -> None:
+    """ANOVA / Tukey lines and the list of written files (shared by energy and images)."""
+    if res.anova:
+        print(f"ANOVA ({res.metric}): F = {res.anova['F']:.4g}, p = {res.anova['p']:.3g}")
+        for t in res.tukey:
+            print(f"  Tukey {t['a']} vs {t['b']}: p = {t['p']:.3g}")
+    if written:
+        print(f"wrote {len(written)} file(s) to {out}: {', '.join(Path(w).name for w in written)}")
+
+
 def _check_out(args):
     if args.out is not None and args.out.exists() and not args.out.is_dir():
         raise InputError(f"--out: {str(args.out)!r} exists and is not a folder")
@@ -190,12 +200,7 @@ def run_energy(args) -> int:
         return 0
     for cond, s in res.summary.items():
         print(f"{cond}: n={s['n_cells']}  increase {s['increase_mean_pJ']:.4g} ± {s['increase_std_pJ']:.3g} pJ  relative {s['relative_increase_mean']:.3g} ± {s['relative_increase_std']:.3g}")
-    if res.anova:
-        print(f"ANOVA ({res.metric}): F = {res.anova['F']:.4g}, p = {res.anova['p']:.3g}")
-        for t in res.tukey:
-            print(f"  Tukey {t['a']} vs {t['b']}: p = {t['p']:.3g}")
-    if written:
-        print(f"wrote {len(written)} file(s) to {args.out}: {', '.join(Path(w).name for w in written)}")
+    _print_tests(res, written, args.out)
     return 0
 
 
@@ -285,12 +290,7 @@ def run_images(args) -> int:
         return 0
     for cond, g in res.groups().items():
         print(f"{cond}: n={len(g)}  {res.metric} {g.mean():.4g} ± {(g.std(ddof=1) if len(g) > 1 else float('nan')):.3g}")
-    if res.anova:
-        print(f"ANOVA ({res.metric}): F = {res.anova['F']:.4g}, p = {res.anova['p']:.3g}")
-        for t in res.tukey:
-            print(f"  Tukey {t['a']} vs {t['b']}: p = {t['p']:.3g}")
-    if written:
-        print(f"wrote {len(written)} file(s) to {args.out}: {', '.join(Path(w).name for w in written)}")
+    _print_tests(res, written, args.out)
     return 0
 
 

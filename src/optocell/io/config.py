@@ -162,18 +162,26 @@ def template(command: str = "simulate") -> str:
     return "\n".join(lines) + "\n"
 
 
-def read_config(path: str, command: str) -> dict:
-    """Read and validate a TOML config file for ``command`` → {dest: value} (+ 'preset')."""
+def read_toml(path, field: str) -> dict:
+    """Parse a TOML file; a missing or malformed file is an :class:`InputError` naming ``field``."""
     import tomllib
     from pathlib import Path
 
     p = Path(path)
     if not p.is_file():
-        raise InputError(f"config: file not found: {path}")
+        raise InputError(f"{field}: file not found: {p}")
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
+        return tomllib.loads(p.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"config: {path} is not valid TOML ({str(exc).splitlines()[0]})") from None
+        raise InputError(f"{field}: not valid TOML in {p} ({str(exc).splitlines()[0]})") from None
+
+
+def read_config(path: str, command: str) -> dict:
+    """Read and validate a TOML config file for ``command`` → {dest: value} (+ 'preset')."""
+    from pathlib import Path
+
+    p = Path(path)
+    data = read_toml(p, "config")
     tables = [k for k in data if isinstance(data[k], dict)]
     extra = [k for k in data if not isinstance(data[k], dict)]
     if extra:
