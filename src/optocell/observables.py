@@ -49,7 +49,6 @@ def stress_per_element(ops, lam: float, mu: float, u: np.ndarray, tension_nN_per
     ``tension_nN_per_um`` is the motor tension, a scalar or per-element array. For the Maxwell
     fluid pass the strain-history field ``w_hist`` (passive stress C ε(w)).
     """
-    from skfem.helpers import sym_grad
 
     basis = ops.basis
     field = u if w_hist is None else w_hist

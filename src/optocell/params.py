@@ -28,7 +28,7 @@ import math
 from dataclasses import dataclass, field, replace, asdict
 from typing import Optional
 
-from .errors import InputError, require, require_positive
+from .errors import InputError, require_positive
 
 #: 1 pJ = 1000 fJ (internal energy unit nN·µm = fJ)
 FJ_PER_PJ = 1000.0

@@ -42,12 +42,12 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Optional, Sequence, Union
 
 import numpy as np
 
-from .errors import InputError, require, require_positive
+from .errors import InputError, require_positive
 
 # --------------------------------------------------------------------------------------
 # geometric primitives (plain data, consumed by the mesher)

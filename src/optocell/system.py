@@ -13,9 +13,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Optional, Union
 
-import numpy as np
 
-from .errors import InputError
 from .linalg import factorize
 from .mesh import Mesh, PARegion, build_mesh
 from .motor import MotorField, motor_field

@@ -28,8 +28,7 @@ import numpy as np
 from . import activation as act
 from . import observables as obs
 from .errors import InputError, require, require_finite, require_positive
-from .laws import FLUIDS, LAWS, canonical_law, step_matrix
-from .params import FJ_PER_PJ
+from .laws import FLUIDS, canonical_law, step_matrix
 from .reduced import ReducedModelError, reduced_model
 from .system import System
 

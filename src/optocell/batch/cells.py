@@ -42,7 +42,6 @@ from __future__ import annotations
 
 import csv
 import hashlib
-import io
 import json
 import logging
 import math
@@ -309,17 +308,10 @@ class CellData:
 
 
 def _parse_table(text: str, label: str) -> tuple[list, list]:
-    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
-    if not lines:
-        raise InputError(f"{label}: the file is empty (expected a header row and data rows)")
-    rows = list(csv.reader(io.StringIO("\n".join(lines))))
-    header = [h.strip() for h in rows[0]]
-    body = rows[1:]
-    if not body:
-        raise InputError(f"{label}: the file has a header but no data rows")
-    for i, r in enumerate(body):
-        if len(r) != len(header):
-            raise InputError(f"{label}: data row {i + 2} has {len(r)} fields, the header has {len(header)}")
+    """The CSV checks of ``optocell fit`` (one parser for both), plus the two required columns."""
+    from ..fit.data import _parse_csv
+
+    header, body = _parse_csv(text, label)
     for col in (TIME, ENERGY):
         if col not in header:
             raise InputError(f"{col}: required column missing in {label}; columns found: {', '.join(header)}")

@@ -38,7 +38,7 @@ import os
 import sys
 import traceback
 from dataclasses import dataclass
-from typing import Callable, Iterable, Iterator, Optional
+from typing import Callable, Iterator, Optional
 
 from ..errors import InputError
 

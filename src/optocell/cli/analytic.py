@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 
@@ -34,9 +33,6 @@ def run(args) -> int:
     d = analytic.disc_summary(area, args.lp, args.sigma_back, cell, sub)
     d["section9"] = scaling.section9(Model(cell, sub, lp=args.lp), area, sigma_kPa=args.sigma_back)
     if args.out:
-        from ..io.atomic import write_csv, write_json
-        from ..plot.common import plt, save
-        from ..plot.static import analytic_curves
 
         from ..io.atomic import staged_dir
 

@@ -6,7 +6,6 @@ import argparse
 import json
 import sys
 
-from ..errors import InputError
 
 
 def positive_float(name: str):

@@ -10,7 +10,6 @@ Everything is written to ``--out`` (default ``optocell-demo``).
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
 import numpy as np
 
