@@ -217,3 +217,29 @@ def test_energy_trace_two_loads_equals_simulate():
         t = p.times_s
         for _ in range(2):
             np.testing.assert_allclose(energy_trace(s, law, t, SB, prof(t), local_pa=True), ref, rtol=1e-13)
+
+
+@pytest.mark.parametrize("n", [0, 1, 15, 16, 17, 255, 257, 4000])
+def test_linear_scan_equals_the_step_by_step_recursion(n):
+    """The blocked scan behind every modal run is the recursion x_{k+1} = E x_k + g_k (to
+    rounding), for every block boundary case, quasi-static modes (E = 0) and E = 1 (fluids)."""
+    from optocell.laws import filter_modes, linear_scan
+
+    rng = np.random.default_rng(n)
+    m = 7
+    E = np.concatenate([[0.0, 1.0], rng.uniform(0.0, 1.0, m - 2)])
+    g = rng.normal(size=(m, n))
+    x0 = rng.normal(size=m)
+    ref = np.empty((m, n + 1))
+    ref[:, 0] = x0
+    for k in range(n):
+        ref[:, k + 1] = E * ref[:, k] + g[:, k]
+    x = linear_scan(E, g, x0)
+    assert x.shape == (m, n + 1)
+    assert np.allclose(x, ref, rtol=1e-12, atol=1e-12 * max(1.0, np.abs(ref).max()))
+    assert np.array_equal(x[0, 1:], g[0])  # E = 0: x = g exactly
+    # filter_modes with a shared input row is the same recursion with g = s (p f_k + q f_{k+1})
+    f = rng.normal(size=n + 1)
+    p, q, s = rng.normal(size=m), rng.normal(size=m), rng.normal(size=m)
+    gs = s[:, None] * (p[:, None] * f[None, :-1] + q[:, None] * f[None, 1:])
+    assert np.allclose(filter_modes(E, p, q, f, x0, scale=s), linear_scan(E, gs, x0), rtol=1e-13, atol=1e-13)

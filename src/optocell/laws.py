@@ -37,8 +37,8 @@ maxwell        τ            1 - κ    +1    x = d = w - c;  c = -L - κ d,  w =
 Euler of this ODE is exactly the rule of the table above in modal coordinates,
 x_{n+1} = (a x_n + dt s L_{n+1}) / (a + b dt); the integrator ``"exact"`` integrates the ODE
 exactly for a load that is linear between the grid times (exponential integrator), so it is
-exact for piecewise-linear σ_act. Both run as one first-order IIR filter per mode
-(``scipy.signal.lfilter``), with no loop over time steps in Python.
+exact for piecewise-linear σ_act. Both run as one blocked linear scan over all modes
+(:func:`linear_scan`), with no loop over time steps in Python.
 
 Baselines. The solids start from the exact static equilibrium under the background stress (no
 run-in). The fluids have no steady state of their own: they start at rest (u = w = 0) with
@@ -140,30 +140,51 @@ def step_coefficients(a, b, dt: float, integrator: str = "backward-euler"):
 def filter_modes(E, p, q, f: np.ndarray, x0: np.ndarray, scale: Optional[np.ndarray] = None) -> np.ndarray:
     """x (m, N) with x[:, 0] = x0 and x_{n+1} = E x_n + p f_n + q f_{n+1} per mode (rows of f).
 
-    With ``scale`` (m,), ``f`` is one shared input row (N,) and mode i sees ``scale[i] * f``
-    (a single load field: no (m, N) input array is formed). One first-order IIR filter per mode
-    (``scipy.signal.lfilter``, a C loop over the time steps; measured faster here than blocked
-    prefix sums in numpy); modes with E = p = 0 are quasi-static (x = q f), without a filter.
+    With ``scale`` (m,), ``f`` is one shared input row (N,) and mode i sees ``scale[i] * f``.
+    The recurrence runs as a blocked scan (:func:`linear_scan`) over all modes at once: no
+    Python loop over time steps or modes, and no ``scipy.signal`` (whose import alone costs
+    0.5-0.8 s of a 1-s command). Quasi-static modes (E = p = 0) come out as x = q f.
     """
-    from scipy.signal import lfilter
-
-    m = E.shape[0]
-    N = f.shape[-1]
     if scale is not None:
         p, q = p * scale, q * scale
-    out = np.empty((m, N))
+        g = p[:, None] * f[None, :-1] + q[:, None] * f[None, 1:]
+    else:
+        g = p[:, None] * f[:, :-1] + q[:, None] * f[:, 1:]
+    return linear_scan(np.asarray(E, dtype=float), g, np.asarray(x0, dtype=float))
+
+
+def linear_scan(E: np.ndarray, g: np.ndarray, x0: np.ndarray, block: int = 16) -> np.ndarray:
+    """x (m, n+1) with x[:, 0] = x0 and x_{k+1} = E x_k + g_k, E (m,), g (m, n).
+
+    Blocks of ``block`` steps: inside a block x_{j+1} = Σ_{k≤j} E^{j-k} g_k + E^{j+1} c, one
+    batched matrix product with the lower-triangular Toeplitz matrix of powers of E; the block
+    start values c obey the same recurrence with E^block, solved by recursion (depth
+    log_block n). Only powers E^0..E^block appear, so |E| ≤ 1 (every law here) stays stable;
+    the result equals the step-by-step recursion to rounding (tests/test_laws.py).
+
+    >>> import numpy as np
+    >>> linear_scan(np.array([0.5]), np.ones((1, 3)), np.array([0.0]))
+    array([[0.  , 1.  , 1.5 , 1.75]])
+    """
+    m, n = g.shape
+    out = np.empty((m, n + 1))
     out[:, 0] = x0
-    if N == 1:
+    if n == 0:
         return out
-    static = (E == 0.0) & (p == 0.0)
-    if np.any(static):
-        out[static, 1:] = q[static, None] * (f[None, 1:] if scale is not None else f[static, 1:])
-    ones = np.array([1.0, 0.0])
-    for i in np.flatnonzero(~static):
-        fi = f if scale is not None else f[i]
-        ones[1] = -E[i]
-        zi = np.array([p[i] * fi[0] + E[i] * x0[i]])
-        out[i, 1:] = lfilter(np.array([q[i], p[i]]), ones, fi[1:], zi=zi)[0]
+    nb = -(-n // block)
+    width = block if nb > 1 else n
+    G = np.zeros((m, nb * width))
+    G[:, :n] = g
+    G = G.reshape(m, nb, width)
+    j = np.arange(width)
+    lag = j[:, None] - j[None, :]
+    powers = E[:, None] ** j[None, :]  # E^0 .. E^(width-1)
+    toeplitz = np.where(lag >= 0, powers[:, np.maximum(lag, 0)], 0.0)  # [i, j, k] = E_i^(j-k)
+    Y = np.matmul(G, toeplitz.transpose(0, 2, 1))
+    after = powers * E[:, None]  # E^1 .. E^width
+    starts = x0[:, None] if nb == 1 else linear_scan(after[:, -1], Y[:, :-1, -1], x0, block)
+    Y += after[:, None, :] * starts[:, :, None]
+    out[:, 1:] = Y.reshape(m, -1)[:, :n]
     return out
 
 
