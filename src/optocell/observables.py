@@ -75,46 +75,49 @@ def stress_per_element(ops, lam: float, mu: float, u: np.ndarray, tension_nN_per
 
 
 def total_force_modal_nN(Y: float, basis_q: np.ndarray, weights: np.ndarray, c: np.ndarray,
-                         chunk: int = 64) -> np.ndarray:
+                         chunk: int = 64, rtol: float = 1e-10, method: str = "auto",
+                         stats: "dict | None" = None) -> np.ndarray:
     """F_tot(t) [nN] of a modal trajectory ``c`` (n_steps, m) with u(t) = Φ c(t).
 
     ``basis_q`` (2 nq, m) holds Φ at the adhesive quadrature points (x rows, then y rows) and
     ``weights`` (nq,) the quadrature weights, so F_tot = Y Σ_q w_q |(basis_q c)_q|, the same
-    quadrature as :func:`total_force_nN`. |T| is not linear in u, so every step needs the
-    magnitudes at every quadrature point; this does it without a Python loop over steps:
+    quadrature as :func:`total_force_nN`. |T| is not linear in u; without a Python loop over steps:
 
     * the trajectory is compressed exactly (SVD, singular values below 1e-14 of the largest
-      dropped): c = a Wᵀ with r ≤ m columns, and the values at the quadrature points are one
-      (chunk × r)·(r × 2 nq) product per block of ``chunk`` steps (kept in cache);
-    * consecutive identical states (a steady baseline) are evaluated once;
-    * a rank-1 trajectory (e.g. the elastic law with global PA) uses F(λ a) = |λ| F(a).
+      dropped): c = a Wᵀ with r ≤ m columns; consecutive identical states (a steady baseline)
+      are evaluated once;
+    * a rank-1 trajectory (e.g. the elastic law with global PA) uses F(λ a) = |λ| F(a);
+    * otherwise (``method="auto"``) the certified series of :mod:`optocell.modalforce`: its
+      rigorous error bound is ≤ ``rtol``/2 of max |F|, or it falls back to the exact sum over all
+      points at every step (``method="exact"`` forces that; ``stats`` receives which was used).
     """
+    from . import modalforce
+
     c = np.asarray(c, dtype=float)
     n = c.shape[0]
     out = np.zeros(n)
-    if n == 0 or not np.any(c):
-        return out
-    new = np.ones(n, dtype=bool)
-    new[1:] = np.any(c[1:] != c[:-1], axis=1)
-    first = np.flatnonzero(new)
-    run = np.cumsum(new) - 1  # step → index of its distinct state
-    cu = c[first]
-    U, S, Wt = np.linalg.svd(cu, full_matrices=False)
-    r = int(np.sum(S > 1e-14 * S[0]))
-    a = U[:, :r] * S[:r]  # (n_distinct, r)
-    B = np.ascontiguousarray(Wt[:r] @ basis_q.T)  # (r, 2 nq)
-    nq = weights.size
-    if r == 1:  # homogeneity: F(λ b) = |λ| F(b)
-        b = B[0]
-        unit = float(np.sqrt(b[:nq] ** 2 + b[nq:] ** 2) @ weights)
-        vals = np.abs(a[:, 0]) * unit
-    else:
-        vals = np.empty(a.shape[0])
-        for i in range(0, a.shape[0], chunk):
-            V = a[i:i + chunk] @ B
-            np.square(V, out=V)
-            mag = V[:, :nq]
-            mag += V[:, nq:]
-            np.sqrt(mag, out=mag)
-            vals[i:i + chunk] = mag @ weights
-    return Y * vals[run]
+    info = {"method": "zero"}
+    if n and np.any(c):
+        new = np.ones(n, dtype=bool)
+        new[1:] = np.any(c[1:] != c[:-1], axis=1)
+        first = np.flatnonzero(new)
+        run = np.cumsum(new) - 1  # step → index of its distinct state
+        cu = c[first]
+        # SVD via the triangular factor (same singular values and right vectors, faster)
+        _, S, Wt = np.linalg.svd(np.linalg.qr(cu, mode="r"))
+        r = int(np.sum(S > 1e-14 * S[0]))
+        a = cu @ Wt[:r].T  # = U S, (n_distinct, r)
+        nq = weights.size
+        if r == 1:  # homogeneity: F(λ b) = |λ| F(b)
+            b = basis_q @ Wt[0]
+            vals = np.abs(a[:, 0]) * float(np.sqrt(b[:nq] ** 2 + b[nq:] ** 2) @ weights)
+            info = {"method": "rank-1"}
+        elif method == "exact":
+            vals = modalforce.exact_sum(a, np.ascontiguousarray(Wt[:r] @ basis_q.T), weights, chunk)
+            info = {"method": "exact"}
+        else:
+            vals, info = modalforce.certified_sum(a, Wt[:r], basis_q, weights, rtol, chunk)
+        out = Y * vals[run]
+    if stats is not None:
+        stats.update(info)
+    return out

@@ -207,13 +207,17 @@ def _simulate(
         F = None
         if with_force:
             _, wq = system.ops.adhesive_quadrature
-            F = obs.total_force_modal_nN(system.Y, rm.quadrature_values(modes), wq, c)
+            fstats = {}
+            F = obs.total_force_modal_nN(system.Y, rm.quadrature_values(modes), wq, c, stats=fstats)
         if snapshot_every:
             Phi = rm.phi(modes)
             for n in range(0, len(t), snapshot_every):
                 w_n = None if w_hist is None else Phi @ w_hist[n]
                 snaps.append((float(t[n]), Phi @ c[n], w_n, T[n]))
         info = {"modes": modes.size, "reduced_residual_rtol": rm.rtol}
+        if with_force:  # how F_tot was summed: series (certified ≤ 1e-10 of max), exact, rank-1
+            info["force_evaluation"] = fstats.get("method")
+            info["force_bound_relative"] = fstats.get("bound_rel", 0.0)
     else:
         from .resources import check_time_steps
 

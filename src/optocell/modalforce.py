@@ -1,0 +1,373 @@
+"""F_tot of a modal trajectory with a certified error: a series in the spread of directions.
+
+F_tot(t) = Y Σ_q w_q |u_q(t)| over the adhesive quadrature points, u(t) = Φ c(t). |·| is not
+linear, so the plain evaluation touches every point at every step (:func:`exact_sum`). Two facts
+make it cheap without losing accuracy:
+
+* positive homogeneity, F(λ a) = |λ| F(a): with the trajectory in SVD coordinates a(t) (the first
+  direction carrying almost all of it), F(t) = |a_1(t)| F(e_1 + δ(t)) with δ_j = a_{j+1}/a_1;
+* the directions hardly spread (max |δ_j| ≈ 1e-2, 2e-3, 1e-4, ... for the listing protocol), so
+  per point, with x = u_q(e_1), x̂ = x/|x|, n̂ = x̂ rotated by 90°, and ξ_j = δ_j / s_j (|ξ_j| ≤ 1,
+  s_j = max over the trajectory of |δ_j|),
+
+      |u_q| / |a_1| = |x| h(P, G),  h(P, G) = sqrt((1 + P)² + G²) = Σ_{i,k} C_ik P^i G^{2k},
+
+  with P = Σ_j b_j ξ_j, G = Σ_j g_j ξ_j (b_j = s_j x̂·v_j/|x|, g_j = s_j n̂·v_j/|x|, v_j the field of
+  direction j+1 at the point) and C_ik = binom(1/2, k) binom(1 - 2k, i) (expand
+  (1+P) sqrt(1 + (G/(1+P))²) twice by the binomial series). Summed over the points this is a
+  polynomial in ξ whose coefficients are moments Σ_q w_q |x_q| b^β g^γ, computed once per call;
+  each step then costs |S| monomials instead of n_q square roots.
+
+Error control (rigorous, not a tolerance that happens to hold): replacing b, g, C by their absolute
+values gives a majorant series with nonnegative coefficients that converges for
+p̄ = Σ|b_j| < 1 and y = Σ|g_j| / (1 - p̄) < 1, with the closed form
+
+      h̄(p̄, ȳ) = 1 + p̄ + (1 - p̄)(1 - sqrt(1 - y²))     (Σ_{k≥1} |binom(1/2,k)| u^k = 1 - sqrt(1-u)).
+
+For |ξ_j| ≤ 1 every dropped monomial is bounded by its majorant coefficient (absolute convergence
+allows the rearrangement), so the truncation error of point q is at most h̄_q minus the majorant of
+the kept monomials. Points whose bound is too large (e.g. near a zero of u, where |v|/|x| is
+large) are summed exactly at every step, as are steps whose direction is not in the certified box
+(near-zero states, sign changes of a_1, strongly rotating trajectories). If the certified bound
+cannot be brought below the tolerance at a reasonable cost, the caller evaluates exactly.
+Everything is deterministic: same inputs, same monomial set, bit-identical outputs.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+EPS = np.finfo(float).eps
+# (core cap on max_j |δ_j|, monomial threshold as a multiple of rtol); tried in order
+ATTEMPTS = ((0.1, 1.0), (0.1, 1e-3), (0.01, 1.0), (0.01, 1e-3))  # duplicates are skipped
+MAX_DEGREE = 24
+MAX_MONOMIALS = 600
+POINT_BLOCK = 1536  # points per block of the moment sums (arrays stay in cache)
+BAD_COST = 0.1  # accept at most this fraction of the exact cost for the exactly summed parts
+
+
+def exact_sum(a: np.ndarray, B: np.ndarray, w: np.ndarray, chunk: int = 64) -> np.ndarray:
+    """Σ_q w_q |(a B)_q| for each row of ``a`` (n, r); ``B`` (r, 2 nq), x rows then y rows."""
+    nq = w.size
+    vals = np.empty(a.shape[0])
+    for i in range(0, a.shape[0], chunk):
+        V = a[i:i + chunk] @ B
+        np.square(V, out=V)
+        mag = V[:, :nq]
+        mag += V[:, nq:]
+        np.sqrt(mag, out=mag)
+        vals[i:i + chunk] = mag @ w
+    return vals
+
+
+@dataclass(frozen=True)
+class _Structure:
+    """Monomial set S (downward closed) and the (β, γ) pairs that build each coefficient."""
+
+    S: tuple
+    parent: np.ndarray  # S[i] = S[parent[i]] + e_{var[i]}
+    var: np.ndarray
+    degree: np.ndarray
+    levels: tuple  # (lo, hi) index range of S of degree 1, 2, ...
+    alpha: np.ndarray  # pair → index of α = β + γ in S
+    beta: np.ndarray
+    coeff: np.ndarray  # C_{|β|, |γ|/2} · multinomial(β) · multinomial(γ)
+    grows: np.ndarray  # the distinct γ (indices into S), 0 first
+    gpos: np.ndarray  # pair → position of its γ in grows
+    tail_abs: np.ndarray  # (len(grows) - 1, |S|): |coeff| at (γ, β) for the pairs with |γ| ≥ 2
+    gsub: tuple  # (parent, var, levels) of the downward closure of the γ (a sub-set of S)
+    gsub_rows: np.ndarray  # positions of grows within that closure
+
+
+def _half_binom(k: int) -> float:
+    return math.prod((0.5 - m) / (m + 1) for m in range(k))
+
+
+def _gen_binom(n: int, i: int) -> float:
+    return math.prod((n - m) / (m + 1) for m in range(i))
+
+
+def _multinomial(al) -> int:
+    return math.factorial(sum(al)) // math.prod(math.factorial(x) for x in al)
+
+
+def monomial_set(scale: np.ndarray, theta: float) -> tuple:
+    """All α with Π scale_j^α_j ≥ θ (plus 0 and every e_j), degree ≤ MAX_DEGREE, sorted by degree.
+
+    With scale_j < 1 the set is downward closed (dropping a factor raises the weight).
+    """
+    d = len(scale)
+    out = set()
+
+    def rec(j, alpha, wt, deg):
+        if len(out) > MAX_MONOMIALS:
+            return
+        if j == d:
+            out.add(tuple(alpha))
+            return
+        k = 0
+        while wt >= theta and deg + k <= MAX_DEGREE:
+            alpha.append(k)
+            rec(j + 1, alpha, wt, deg + k)
+            alpha.pop()
+            k += 1
+            wt *= scale[j]
+
+    rec(0, [], 1.0, 0)
+    out.update(tuple(int(i == j) for i in range(d)) for j in range(d))
+    return tuple(sorted(out, key=lambda a: (sum(a), tuple(-x for x in a))))
+
+
+@lru_cache(maxsize=64)
+def structure(S: tuple) -> _Structure:
+    """Pairs (β, γ) with β + γ = α ∈ S, |γ| even, and their coefficients (cached by S)."""
+    index = {a: i for i, a in enumerate(S)}
+    parent = np.zeros(len(S), dtype=np.intp)
+    var = np.zeros(len(S), dtype=np.intp)
+    for i, a in enumerate(S[1:], 1):
+        j = max(jj for jj, x in enumerate(a) if x)
+        p = list(a)
+        p[j] -= 1
+        parent[i], var[i] = index[tuple(p)], j
+    rows = []
+    for i, a in enumerate(S):
+        for beta in itertools.product(*[range(x + 1) for x in a]):
+            gamma = tuple(x - y for x, y in zip(a, beta))
+            nb, ng = sum(beta), sum(gamma)
+            if ng % 2 or (ng == 0 and nb >= 2):  # h has no P² term without G
+                continue
+            cik = _half_binom(ng // 2) * _gen_binom(1 - ng, nb)
+            rows.append((i, index[beta], index[gamma], cik * _multinomial(beta) * _multinomial(gamma), ng))
+    ai, bi, gi, k, ng = (np.array(col) for col in zip(*rows))
+    deg = np.array([sum(a) for a in S])
+    grows, gpos = np.unique(gi, return_inverse=True)  # γ = 0 has index 0 in S
+    tail_abs = np.zeros((grows.size, len(S)))
+    tail_abs[gpos[ng >= 2], bi[ng >= 2]] = np.abs(k[ng >= 2])
+    closure = sorted({i for g in grows for i in _divisors(S[g], index)})
+    return _Structure(S, parent, var, deg, _levels(deg), ai.astype(np.intp), bi.astype(np.intp), k.astype(float),
+                      grows.astype(np.intp), gpos.astype(np.intp), tail_abs[1:],
+                      _sub_chain(S, closure, index), np.searchsorted(closure, grows).astype(np.intp))
+
+
+def _levels(deg: np.ndarray) -> tuple:
+    return tuple((int(np.searchsorted(deg, k)), int(np.searchsorted(deg, k, side="right")))
+                 for k in range(1, int(deg.max()) + 1))
+
+
+def _divisors(a: tuple, index: dict):
+    return (index[b] for b in itertools.product(*[range(x + 1) for x in a]))
+
+
+def _sub_chain(S: tuple, closure: list, index: dict):
+    """(parent, var, levels) of the monomials ``closure`` (indices into S, downward closed)."""
+    pos = {i: p for p, i in enumerate(closure)}
+    parent = np.zeros(len(closure), dtype=np.intp)
+    var = np.zeros(len(closure), dtype=np.intp)
+    for p, i in enumerate(closure[1:], 1):
+        a = S[i]
+        j = max(jj for jj, x in enumerate(a) if x)
+        q = list(a)
+        q[j] -= 1
+        parent[p], var[p] = pos[index[tuple(q)]], j
+    return parent, var, _levels(np.array([sum(S[i]) for i in closure]))
+
+
+def monomials(z: np.ndarray, st: _Structure, rows: str = "all") -> np.ndarray:
+    """Values of the monomials of S at the columns of ``z`` (d, n), one degree at a time.
+
+    ``rows="all"``: (|S|, n); ``rows="gamma"``: only those needed as γ (and their divisors),
+    returned in the order of ``st.grows``.
+    """
+    parent, var, levels = (st.parent, st.var, st.levels) if rows == "all" else st.gsub
+    M = np.empty((parent.size, z.shape[1]))
+    M[0] = 1.0
+    for lo, hi in levels:  # each degree is a contiguous range (S is sorted by degree)
+        np.multiply(M[parent[lo:hi]], z[var[lo:hi]], out=M[lo:hi])
+    return M if rows == "all" else M[st.gsub_rows]
+
+
+def _point_forms(Ws: np.ndarray, bq: np.ndarray, pts):
+    """|x_q|, b (d, n), g (d, n) and the mask x = 0 at the points ``pts`` (a slice or an index
+    array). ``Ws`` (1 + d, m): the first SVD direction, then the others scaled by s_j, in modal
+    coordinates; their fields are formed here, block by block, from the modal values ``bq``
+    (2 nq, m), so nothing of size r × 2 nq is ever stored."""
+    nq = bq.shape[0] // 2
+    Bx, By = Ws @ bq[:nq][pts].T, Ws @ bq[nq:][pts].T
+    xx, xy = Bx[0], By[0]
+    nx = np.hypot(xx, xy)
+    zero = nx == 0
+    inv2 = 1.0 / np.where(zero, 1.0, nx * nx)
+    inv2[zero] = 0.0
+    ux, uy = xx * inv2, xy * inv2  # x / |x|²: b_j = s_j x·v_j / |x|², g_j = s_j (x × v_j) / |x|²
+    Vx, Vy = Bx[1:], By[1:]
+    b = ux * Vx
+    b += uy * Vy
+    g = ux * Vy
+    g -= uy * Vx
+    return nx, b, g, zero
+
+
+def _majorant_excess(b: np.ndarray, g: np.ndarray, zero: np.ndarray):
+    """h̄ - (1 + p̄) per point = (1 - p̄) y² / (1 + sqrt(1 - y²)); inf where the majorant diverges
+    (or is too close to it to be useful: p̄ or y ≥ 0.9) and where x = 0. Also returns p̄."""
+    pb = np.abs(b).sum(axis=0)
+    gb = np.abs(g).sum(axis=0)
+    ok = ~zero & (pb < 0.9)
+    y = np.where(ok, gb / np.where(ok, 1.0 - pb, 1.0), np.inf)
+    ok &= y < 0.9
+    yy = np.where(ok, y, 0.0)
+    ex = (1.0 - pb) * yy * yy / (1.0 + np.sqrt(1.0 - yy * yy))
+    return np.where(ok, ex, np.inf), ok, pb
+
+
+def _select_good(W: np.ndarray, tail: np.ndarray, budget: float):
+    """Largest set of points (smallest contributions first) whose Σ W tail ≤ budget."""
+    contrib = W * tail
+    order = np.argsort(contrib, kind="stable")
+    cs = np.cumsum(contrib[order])
+    n = int(np.searchsorted(cs, budget, side="right"))
+    good = np.zeros(W.size, dtype=bool)
+    good[order[:n]] = True
+    return good, (float(cs[n - 1]) if n else 0.0)
+
+
+def _blocks(nq: int):
+    return [slice(lo, min(lo + POINT_BLOCK, nq)) for lo in range(0, nq, POINT_BLOCK)]
+
+
+def _block_terms(Ws, bq, w, pts, st, forms=None):
+    """Weights, validity, majorant excess, p̄ and monomials of the points ``pts`` (blocks keep
+    the arrays in cache); ``forms``: their :func:`_point_forms` if already computed."""
+    nx, b, g, zero = _point_forms(Ws, bq, pts) if forms is None else forms
+    excess, ok, pb = _majorant_excess(b, g, zero)
+    W = w[pts] * nx
+    return W, ok, excess, pb, monomials(b, st), monomials(g, st, "gamma")
+
+
+def _scale(forms, w):
+    """Typical relative size of each ξ_j (W-weighted mean of |b_j| + |g_j| over the first block
+    of points): only a heuristic that picks the monomial set; the bound decides."""
+    nx, b, g, zero = forms
+    excess, ok, _ = _majorant_excess(b, g, zero)
+    Wok = np.where(ok, w[:nx.size] * nx, 0.0)
+    return None if not np.any(Wok > 0) else (np.abs(b) @ Wok + np.abs(g) @ Wok) / Wok.sum()
+
+
+def _point_tails(Ws, bq, w, st):
+    """Per point: W_q and the majorant bound of its dropped monomials (inf where not valid)."""
+    W, tail = np.empty(w.size), np.empty(w.size)
+    for pts in _blocks(w.size):
+        Wb, ok, excess, _, Bm, Gm = _block_terms(Ws, bq, w, pts, st)
+        kept = np.einsum("gq,gq->q", np.abs(Gm[1:]), st.tail_abs @ np.abs(Bm))
+        W[pts], tail[pts] = Wb, np.where(ok, np.maximum(excess - kept, 0.0), np.inf)
+    return W, tail
+
+
+def _sums(Ws, bq, w, st, pts_list, sign=1.0, first=None):
+    """Σ over the points of W g^γ b^β (matrix over the γ of st and S), Σ W, the majorant excess
+    minus the kept majorant Σ W (h̄ - kept), Σ W h̄, and whether every point was valid."""
+    M = np.zeros((st.grows.size, len(st.S)))
+    Wsum = T = hbar = 0.0
+    all_ok = True
+    for i, pts in enumerate(pts_list):
+        W, ok, excess, pb, Bm, Gm = _block_terms(Ws, bq, w, pts, st, first if i == 0 else None)
+        if not np.all(ok):
+            all_ok = False
+            W, excess = np.where(ok, W, 0.0), np.where(ok, excess, 0.0)
+        M += (Gm * W) @ Bm.T
+        T += float(W @ excess) - float(np.sum(st.tail_abs * ((np.abs(Gm[1:]) * W) @ np.abs(Bm).T)))
+        Wsum += float(W.sum())
+        hbar += float(W @ (1.0 + pb + excess))
+    return sign * M, Wsum, T, hbar, all_ok
+
+
+def _moments(a1, delta, Wr, bq, w, theta, rtol):
+    """One certified series for the core steps (``delta`` (n, r-1)); None if it cannot be
+    certified cheaply. Returns (values, bound, exactly summed points, |S|) for those steps."""
+    s = np.abs(delta).max(axis=0)
+    keep = s > 0
+    s = s[keep]
+    Ws = np.vstack([Wr[:1], Wr[1:][keep] * s[:, None]])
+    blocks = _blocks(w.size)
+    first = _point_forms(Ws, bq, blocks[0])
+    scale = _scale(first, w)
+    if scale is None:
+        return None
+    S = monomial_set(np.minimum(scale, 0.5), theta)
+    if len(S) > MAX_MONOMIALS:
+        return None
+    st = structure(S)
+    M, Wsum, T, hbar, all_ok = _sums(Ws, bq, w, st, blocks, first=first)
+    budget = 0.25 * rtol * Wsum
+    bad = np.zeros(0, dtype=np.intp)
+    if not (all_ok and T <= budget):  # sum exactly the points with the largest bounds
+        W, tail = _point_tails(Ws, bq, w, st)
+        good, T = _select_good(W, tail, budget)
+        bad = np.flatnonzero(~good)
+        if bad.size > BAD_COST * w.size:
+            return None
+        if bad.size:  # remove them from the moments (the invalid ones never entered)
+            Mb, _, _, hb, _ = _sums(Ws, bq, w, st, [bad], -1.0)
+            M, hbar = M + Mb, hbar - hb
+    mom = np.bincount(st.alpha, weights=st.coeff * M[st.gpos, st.beta], minlength=len(S))
+    # floating point: the point sums, the monomial products and the evaluation (|ξ| ≤ 1) err by
+    # at most γ_n Σ|terms| (Higham, Accuracy and Stability, §3.1) with Σ|terms| ≤ Σ W h̄
+    T += 4.0 * (w.size + len(S) + MAX_DEGREE) * EPS * hbar
+    X = monomials((delta[:, keep] / s).T, st)
+    return np.abs(a1) * (mom @ X), np.abs(a1) * T, bad, len(S)
+
+
+def certified_sum(a: np.ndarray, Wr: np.ndarray, bq: np.ndarray, w: np.ndarray, rtol: float = 1e-10,
+                  chunk: int = 64):
+    """Σ_q w_q |(a B)_q| for each row of ``a`` (n, r ≥ 2), B = Wr bqᵀ, certified to ``rtol`` · max.
+
+    ``Wr`` (r, m): the SVD directions of the trajectory in modal coordinates; ``bq`` (2 nq, m):
+    the modal fields at the quadrature points (x rows, then y rows); ``w`` (nq,) the weights.
+
+    Tries the series of the module docstring on the steps whose direction lies within a cap of
+    the first SVD direction (the others and the uncertifiable points are summed exactly); every
+    attempt is accepted only if its rigorous bound is ≤ rtol/2 · max of the result, so the
+    relative error (to the max) is < rtol. Otherwise falls back to :func:`exact_sum`.
+
+    Returns
+    -------
+    values : ndarray (n,)
+    info : dict
+        ``method`` ("series" or "exact"), and for the series the bound relative to the max,
+        the numbers of exactly summed points and steps and of monomials.
+    """
+    n, nq = a.shape[0], w.size
+    a1 = np.abs(a[:, 0])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dmax = np.where(a1 > 0, np.abs(a[:, 1:]).max(axis=1) / np.where(a1 > 0, a1, 1.0), np.inf)
+    tried = []
+    for cap, factor in ATTEMPTS:
+        core = dmax <= cap
+        nc = int(core.sum())
+        if nc < 0.5 * n or any(f == factor and np.array_equal(c, core) for c, f in tried):
+            continue
+        tried.append((core, factor))
+        ac = a[core]
+        res = _moments(ac[:, 0], ac[:, 1:] / ac[:, :1], Wr, bq, w, factor * rtol, rtol)
+        if res is None:
+            continue
+        sv, bound, bad, n_mono = res
+        if bad.size * nc + (n - nc) * nq > BAD_COST * n * nq:
+            continue
+        if bad.size:
+            cols = np.concatenate([bad, bad + nq])
+            sv = sv + exact_sum(ac, Wr @ bq[cols].T, w[bad], chunk)
+        vals = np.empty(n)
+        vals[core] = sv
+        if nc < n:
+            vals[~core] = exact_sum(a[~core], Wr @ bq.T, w, chunk)
+        top = float(np.abs(vals).max())
+        if top > 0 and float(bound.max()) <= 0.5 * rtol * top:
+            return vals, {"method": "series", "bound_rel": float(bound.max()) / top, "exact_points": int(bad.size),
+                          "exact_steps": n - nc, "monomials": n_mono, "cap": cap}
+    return exact_sum(a, Wr @ bq.T, w, chunk), {"method": "exact"}
