@@ -63,6 +63,16 @@ def main(argv=None) -> int:
         for wf in (True, False):
             key = f"simulate {law} listing protocol{' + F_tot' if wf else ''} [ms]"
             rows[key] = 1e3 * _median(lambda: oc.simulate(system, proto, with_force=wf), a.repeat)
+            if wf:
+                rows[f"  {law}: F_tot evaluation"] = str(oc.simulate(system, proto).info.get("force_evaluation"))
+    # the issue-13 target protocol as specified: isotropic disc (build as in whole_process.py)
+    iso = oc.build_system(oc.disc(1000), oc.Model(lp=3.75), motor="isotropic")
+    proto = oc.Protocol(3.91, pa, "kelvin-voigt", t_start_s=-300, t_end_s=1000, dt_s=1)
+    rows["simulate kelvin-voigt listing protocol, isotropic + F_tot [ms]"] = 1e3 * _median(
+        lambda: oc.simulate(iso, proto), max(21, a.repeat))
+    tc = oc.simulate(iso, proto)
+    rows["  F_tot evaluation (certified bound, relative to max)"] = (
+        f"{tc.info.get('force_evaluation')} ({tc.info.get('force_bound_relative', 0.0):.1e})")
     tg = np.arange(-600.0, 3000.0 + 1e-9, 1.0)
     sa = pa(tg)
     for law in ("kelvin-voigt", "maxwell"):
