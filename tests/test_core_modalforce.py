@@ -109,7 +109,7 @@ def test_series_taken_for_the_listing_like_protocol(systems):
     err, st, _, _ = _compare(bq, w, c)
     assert st["method"] == "series" and st["exact_steps"] == 0
     assert err <= st["bound_rel"] <= 0.5 * RTOL
-    assert err < 1e-12  # in practice far below the certificate
+    assert err < 1e-11  # in practice below the certificate
 
 
 def _random_spread(rng, m, n, spread):

@@ -30,7 +30,18 @@ the kept monomials. Points whose bound is too large (e.g. near a zero of u, wher
 large) are summed exactly at every step, as are steps whose direction is not in the certified box
 (near-zero states, sign changes of a_1, strongly rotating trajectories). If the certified bound
 cannot be brought below the tolerance at a reasonable cost, the caller evaluates exactly.
+Floating-point error of the sums is added to the bound (γ_n Σ|terms|).
+
+Cost: the monomial set S (a threshold on Π scale_j^α_j) is chosen on a sample of the points, so
+a hopeless case costs a sample, not a pass; the moments are then summed block by block of points
+(the fields of the SVD directions are formed per block from Φ, nothing of size r × 2 n_q is kept).
 Everything is deterministic: same inputs, same monomial set, bit-identical outputs.
+
+Where it applies (measured, see tests/test_core_modalforce.py): global PA with Kelvin-Voigt on an
+isotropic disc or the hazard pattern (the issue-13 listing protocol: 57 → ~4.5 ms per simulate),
+the elastic law with local PA. Motor fields with many near-zero points (``y``), the fluids (their
+run-in from rest rotates the direction by ~10-50 %) and local PA with Kelvin-Voigt spread too far
+for one expansion and are summed exactly, as before.
 """
 
 from __future__ import annotations
@@ -43,12 +54,13 @@ from functools import lru_cache
 import numpy as np
 
 EPS = np.finfo(float).eps
-# (core cap on max_j |δ_j|, monomial threshold as a multiple of rtol); tried in order
-ATTEMPTS = ((0.1, 1.0), (0.1, 1e-3), (0.01, 1.0), (0.01, 1e-3))  # duplicates are skipped
+CORE_CAPS = (0.1, 0.01)  # steps with max_j |δ_j| above the cap are summed exactly; tried in order
+THETA_FACTORS = (10.0, 0.1, 1e-3)  # monomial thresholds θ / rtol tried on the sample
+SAMPLE_STRIDE = 16
 MAX_DEGREE = 24
-MAX_MONOMIALS = 600
+MAX_MONOMIALS = 200
 POINT_BLOCK = 1536  # points per block of the moment sums (arrays stay in cache)
-BAD_COST = 0.1  # accept at most this fraction of the exact cost for the exactly summed parts
+BAD_COST = 0.1  # exactly summed points + steps may cost at most this fraction of the exact sum
 
 
 def exact_sum(a: np.ndarray, B: np.ndarray, w: np.ndarray, chunk: int = 64) -> np.ndarray:
@@ -96,29 +108,39 @@ def _multinomial(al) -> int:
     return math.factorial(sum(al)) // math.prod(math.factorial(x) for x in al)
 
 
-def monomial_set(scale: np.ndarray, theta: float) -> tuple:
-    """All α with Π scale_j^α_j ≥ θ (plus 0 and every e_j), degree ≤ MAX_DEGREE, sorted by degree.
+def monomial_set(scale: np.ndarray, theta: float):
+    """All α with Π scale_j^α_j ≥ θ (plus 0 and every e_j), degree ≤ MAX_DEGREE, sorted by degree;
+    None if there are more than MAX_MONOMIALS.
 
     With scale_j < 1 the set is downward closed (dropping a factor raises the weight).
     """
     d = len(scale)
-    out = set()
+    active = [j for j in range(d) if scale[j] >= theta]  # the others enter only as e_j
+    found = []
 
-    def rec(j, alpha, wt, deg):
-        if len(out) > MAX_MONOMIALS:
+    def rec(i, alpha, wt, deg):
+        if len(found) > MAX_MONOMIALS:
             return
-        if j == d:
-            out.add(tuple(alpha))
+        if i == len(active):
+            found.append(tuple(alpha))
             return
         k = 0
         while wt >= theta and deg + k <= MAX_DEGREE:
             alpha.append(k)
-            rec(j + 1, alpha, wt, deg + k)
+            rec(i + 1, alpha, wt, deg + k)
             alpha.pop()
             k += 1
-            wt *= scale[j]
+            wt *= scale[active[i]]
 
     rec(0, [], 1.0, 0)
+    if len(found) > MAX_MONOMIALS:  # enumeration stopped early: not downward closed, not used
+        return None
+    out = set()
+    for sub in found:
+        full = [0] * d
+        for j, k in zip(active, sub):
+            full[j] = k
+        out.add(tuple(full))
     out.update(tuple(int(i == j) for i in range(d)) for j in range(d))
     return tuple(sorted(out, key=lambda a: (sum(a), tuple(-x for x in a))))
 
@@ -199,9 +221,10 @@ def _point_forms(Ws: np.ndarray, bq: np.ndarray, pts):
     nq = bq.shape[0] // 2
     Bx, By = Ws @ bq[:nq][pts].T, Ws @ bq[nq:][pts].T
     xx, xy = Bx[0], By[0]
-    nx = np.hypot(xx, xy)
-    zero = nx == 0
-    inv2 = 1.0 / np.where(zero, 1.0, nx * nx)
+    n2 = xx * xx + xy * xy
+    nx = np.sqrt(n2)
+    zero = n2 == 0
+    inv2 = 1.0 / np.where(zero, 1.0, n2)
     inv2[zero] = 0.0
     ux, uy = xx * inv2, xy * inv2  # x / |x|²: b_j = s_j x·v_j / |x|², g_j = s_j (x × v_j) / |x|²
     Vx, Vy = Bx[1:], By[1:]
@@ -240,22 +263,44 @@ def _blocks(nq: int):
     return [slice(lo, min(lo + POINT_BLOCK, nq)) for lo in range(0, nq, POINT_BLOCK)]
 
 
-def _block_terms(Ws, bq, w, pts, st, forms=None):
+def _block_terms(Ws, bq, w, pts, st):
     """Weights, validity, majorant excess, p̄ and monomials of the points ``pts`` (blocks keep
-    the arrays in cache); ``forms``: their :func:`_point_forms` if already computed."""
-    nx, b, g, zero = _point_forms(Ws, bq, pts) if forms is None else forms
+    the arrays in cache)."""
+    nx, b, g, zero = _point_forms(Ws, bq, pts)
     excess, ok, pb = _majorant_excess(b, g, zero)
     W = w[pts] * nx
     return W, ok, excess, pb, monomials(b, st), monomials(g, st, "gamma")
 
 
-def _scale(forms, w):
-    """Typical relative size of each ξ_j (W-weighted mean of |b_j| + |g_j| over the first block
-    of points): only a heuristic that picks the monomial set; the bound decides."""
-    nx, b, g, zero = forms
+def _tails(st, excess, ok, Bm, Gm):
+    """Per point: the majorant of its dropped monomials, h̄ - (1 + p̄) - kept (inf where invalid)."""
+    kept = np.einsum("gq,gq->q", np.abs(Gm[1:]), st.tail_abs @ np.abs(Bm))
+    return np.where(ok, np.maximum(excess - kept, 0.0), np.inf)
+
+
+def _plan(Ws, bq, w, rtol):
+    """Choose the monomial set on a sample of the points (every SAMPLE_STRIDE-th): the smallest
+    threshold θ = f · rtol (f in THETA_FACTORS) whose sample needs few exactly summed points.
+    None if none does, so that a hopeless attempt costs a sample, not a pass over all points.
+    The choice is a heuristic; the full pass then computes the rigorous bound."""
+    pts = np.arange(0, w.size, SAMPLE_STRIDE)
+    nx, b, g, zero = _point_forms(Ws, bq, pts)
     excess, ok, _ = _majorant_excess(b, g, zero)
-    Wok = np.where(ok, w[:nx.size] * nx, 0.0)
-    return None if not np.any(Wok > 0) else (np.abs(b) @ Wok + np.abs(g) @ Wok) / Wok.sum()
+    W = w[pts] * nx
+    Wok = np.where(ok, W, 0.0)
+    if not np.any(Wok > 0):
+        return None
+    scale = np.minimum((np.abs(b) @ Wok + np.abs(g) @ Wok) / Wok.sum(), 0.5)
+    for f in THETA_FACTORS:
+        S = monomial_set(scale, f * rtol)
+        if S is None:
+            return None
+        st = structure(S)
+        tail = _tails(st, excess, ok, monomials(b, st), monomials(g, st, "gamma"))
+        good, _ = _select_good(W, tail, 0.125 * rtol * float(Wok.sum()))
+        if np.count_nonzero(~good) <= 0.5 * BAD_COST * pts.size:
+            return st
+    return None
 
 
 def _point_tails(Ws, bq, w, st):
@@ -263,19 +308,18 @@ def _point_tails(Ws, bq, w, st):
     W, tail = np.empty(w.size), np.empty(w.size)
     for pts in _blocks(w.size):
         Wb, ok, excess, _, Bm, Gm = _block_terms(Ws, bq, w, pts, st)
-        kept = np.einsum("gq,gq->q", np.abs(Gm[1:]), st.tail_abs @ np.abs(Bm))
-        W[pts], tail[pts] = Wb, np.where(ok, np.maximum(excess - kept, 0.0), np.inf)
+        W[pts], tail[pts] = Wb, _tails(st, excess, ok, Bm, Gm)
     return W, tail
 
 
-def _sums(Ws, bq, w, st, pts_list, sign=1.0, first=None):
+def _sums(Ws, bq, w, st, pts_list, sign=1.0):
     """Σ over the points of W g^γ b^β (matrix over the γ of st and S), Σ W, the majorant excess
     minus the kept majorant Σ W (h̄ - kept), Σ W h̄, and whether every point was valid."""
     M = np.zeros((st.grows.size, len(st.S)))
     Wsum = T = hbar = 0.0
     all_ok = True
-    for i, pts in enumerate(pts_list):
-        W, ok, excess, pb, Bm, Gm = _block_terms(Ws, bq, w, pts, st, first if i == 0 else None)
+    for pts in pts_list:
+        W, ok, excess, pb, Bm, Gm = _block_terms(Ws, bq, w, pts, st)
         if not np.all(ok):
             all_ok = False
             W, excess = np.where(ok, W, 0.0), np.where(ok, excess, 0.0)
@@ -286,23 +330,17 @@ def _sums(Ws, bq, w, st, pts_list, sign=1.0, first=None):
     return sign * M, Wsum, T, hbar, all_ok
 
 
-def _moments(a1, delta, Wr, bq, w, theta, rtol):
+def _moments(a1, delta, Wr, bq, w, rtol):
     """One certified series for the core steps (``delta`` (n, r-1)); None if it cannot be
     certified cheaply. Returns (values, bound, exactly summed points, |S|) for those steps."""
     s = np.abs(delta).max(axis=0)
     keep = s > 0
     s = s[keep]
     Ws = np.vstack([Wr[:1], Wr[1:][keep] * s[:, None]])
-    blocks = _blocks(w.size)
-    first = _point_forms(Ws, bq, blocks[0])
-    scale = _scale(first, w)
-    if scale is None:
+    st = _plan(Ws, bq, w, rtol)
+    if st is None:
         return None
-    S = monomial_set(np.minimum(scale, 0.5), theta)
-    if len(S) > MAX_MONOMIALS:
-        return None
-    st = structure(S)
-    M, Wsum, T, hbar, all_ok = _sums(Ws, bq, w, st, blocks, first=first)
+    M, Wsum, T, hbar, all_ok = _sums(Ws, bq, w, st, _blocks(w.size))
     budget = 0.25 * rtol * Wsum
     bad = np.zeros(0, dtype=np.intp)
     if not (all_ok and T <= budget):  # sum exactly the points with the largest bounds
@@ -314,12 +352,12 @@ def _moments(a1, delta, Wr, bq, w, theta, rtol):
         if bad.size:  # remove them from the moments (the invalid ones never entered)
             Mb, _, _, hb, _ = _sums(Ws, bq, w, st, [bad], -1.0)
             M, hbar = M + Mb, hbar - hb
-    mom = np.bincount(st.alpha, weights=st.coeff * M[st.gpos, st.beta], minlength=len(S))
+    mom = np.bincount(st.alpha, weights=st.coeff * M[st.gpos, st.beta], minlength=len(st.S))
     # floating point: the point sums, the monomial products and the evaluation (|ξ| ≤ 1) err by
     # at most γ_n Σ|terms| (Higham, Accuracy and Stability, §3.1) with Σ|terms| ≤ Σ W h̄
-    T += 4.0 * (w.size + len(S) + MAX_DEGREE) * EPS * hbar
+    T += 4.0 * (w.size + len(st.S) + MAX_DEGREE) * EPS * hbar
     X = monomials((delta[:, keep] / s).T, st)
-    return np.abs(a1) * (mom @ X), np.abs(a1) * T, bad, len(S)
+    return np.abs(a1) * (mom @ X), np.abs(a1) * T, bad, len(st.S)
 
 
 def certified_sum(a: np.ndarray, Wr: np.ndarray, bq: np.ndarray, w: np.ndarray, rtol: float = 1e-10,
@@ -346,14 +384,14 @@ def certified_sum(a: np.ndarray, Wr: np.ndarray, bq: np.ndarray, w: np.ndarray, 
     with np.errstate(divide="ignore", invalid="ignore"):
         dmax = np.where(a1 > 0, np.abs(a[:, 1:]).max(axis=1) / np.where(a1 > 0, a1, 1.0), np.inf)
     tried = []
-    for cap, factor in ATTEMPTS:
+    for cap in CORE_CAPS:
         core = dmax <= cap
         nc = int(core.sum())
-        if nc < 0.5 * n or any(f == factor and np.array_equal(c, core) for c, f in tried):
+        if nc < 0.5 * n or any(np.array_equal(c, core) for c in tried):
             continue
-        tried.append((core, factor))
+        tried.append(core)
         ac = a[core]
-        res = _moments(ac[:, 0], ac[:, 1:] / ac[:, :1], Wr, bq, w, factor * rtol, rtol)
+        res = _moments(ac[:, 0], ac[:, 1:] / ac[:, :1], Wr, bq, w, rtol)
         if res is None:
             continue
         sv, bound, bad, n_mono = res
