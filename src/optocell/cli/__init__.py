@@ -83,7 +83,9 @@ def main(argv=None) -> int:
     except InputError as exc:
         from ..specs.spec import cli_message
 
-        for line in cli_message(str(exc), args.command).splitlines():
+        from .options import table_command
+
+        for line in cli_message(str(exc), table_command(args)).splitlines():
             print(f"optocell {args.command}: error: {line}", file=sys.stderr)
         return 1
     except BrokenPipeError:  # e.g. `optocell ... --json | head`

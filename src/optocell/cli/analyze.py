@@ -14,111 +14,57 @@ import logging
 from pathlib import Path
 
 from ..errors import InputError
-from .common import finite_float, positive_float, print_json, print_table
+from .common import print_json, print_table
 
 log = logging.getLogger(__name__)
 
 
-def _pair(name: str):
-    def parse(text: str):
-        parts = text.split(",")
-        try:
-            if len(parts) != 2:
-                raise ValueError
-            x, y = (float(p) for p in parts)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} expects X,Y in µm (e.g. {name}=-3.5,2), got {text!r}") from None
-        if not all(abs(v) < float("inf") for v in (x, y)):
-            raise argparse.ArgumentTypeError(f"{name} must be finite, got {text!r}")
-        return (x, y)
+_SUBJECTS = {
+    "decay": ("displacement", {"metavar": "DISP",
+                               "help": "displacement field: CSV (x_um,y_um,ux_um,uy_um), NPY (N,4) or NPZ"}),
+    "energy": ("table", {"metavar": "CELLS.csv", "help": "long table with cell_id, condition, time_s, strain_energy_pJ"}),
+    "actin": ("image", {"metavar": "IMAGE", "help": "actin image, TIFF/PNG, 8 or 16 bit"}),
+    "adhesion": ("image", {"metavar": "IMAGE", "help": "vinculin image, TIFF/PNG, 8 or 16 bit"}),
+    "images": ("manifest", {"metavar": "MANIFEST.csv",
+                            "help": "CSV with cell_id, condition, image[, mask]; paths relative to the manifest"}),
+    "samples": None,
+}
 
-    return parse
-
-
-def _origin(text: str):
-    if text in ("center", "lower_left"):
-        return text
-    try:
-        return _pair("--origin")(text)
-    except argparse.ArgumentTypeError:
-        raise argparse.ArgumentTypeError(f"--origin expects center, lower_left or X,Y (µm of the image centre), got {text!r}") from None
-
-
-def _common(p):
-    p.add_argument("--json", action="store_true", help="print the result as JSON")
-    p.add_argument("--out", metavar="DIR", type=Path, help="write tables and plots into DIR")
-    p.add_argument("--overwrite", action="store_true", help="write into an --out folder holding files optocell did not write (kept)")
-    p.add_argument("--force", action="store_true", help="analyse an image even if it is estimated not to fit in memory")
+_HELP = {
+    "decay": "displacement decay from the cell edge (Fig. S1a-b)",
+    "energy": "per-cell strain energy increase after PA, ANOVA, Tukey (Fig. S1f-g)",
+    "actin": "actin fibre orientation and order parameter (Fig. S1e)",
+    "adhesion": "integrated vinculin signal and adhesion area in a cell mask (Fig. S1d)",
+    "images": "actin order or adhesion area of many cells, ANOVA + Tukey across conditions (Fig. S1d-e)",
+    "samples": "write small synthetic sample inputs for every analysis",
+}
 
 
 def register(subparsers) -> None:
+    """``optocell analyze ANALYSIS``: each analysis's options are the rows of the option table
+    marked ``analyze ANALYSIS`` (:data:`optocell.specs.table.ANALYZE`)."""
+    from . import options
+
     p = subparsers.add_parser("analyze", help="Fig. S1 analyses of experimental data (decay, energy, actin, adhesion) and sample inputs", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="analysis", metavar="ANALYSIS")
     p.set_defaults(func=lambda args: (p.print_help(), 1)[1])
+    runs = {"decay": run_decay, "energy": run_energy, "actin": run_actin, "adhesion": run_adhesion,
+            "images": run_images, "samples": run_samples}
+    for name, run in runs.items():
+        options.add_command(sub, name, _checked(run), _HELP[name], subject=_SUBJECTS[name], table=f"analyze {name}")
 
-    d = sub.add_parser("decay", help="displacement decay from the cell edge (Fig. S1a-b)")
-    d.add_argument("displacement", metavar="DISP", help="displacement field: CSV (x_um,y_um,ux_um,uy_um), NPY (N,4) or NPZ")
-    d.add_argument("--pattern", default="disc", choices=["disc", "square"], help="named cell outline (default disc; needs --area)")
-    d.add_argument("--area", type=positive_float("--area"), metavar="UM2", help="pattern area [µm²]")
-    d.add_argument("--center", type=_pair("--center"), default=(0.0, 0.0), metavar="X,Y", help="pattern centre [µm] (default 0,0; write --center=-3,2 for negative values)")
-    d.add_argument("--polygon", metavar="FILE", help="cell outline as polygon CSV (x_um,y_um) or NPY (N,2), instead of --pattern")
-    d.add_argument("--mask", metavar="MASK", help="cell outline as binary mask image, instead of --pattern (needs --pixel-size)")
-    d.add_argument("--pixel-size", type=positive_float("--pixel-size"), metavar="UM", help="mask pixel size [µm]")
-    d.add_argument("--origin", type=_origin, default="center", help="mask coordinates: center (default), lower_left or X,Y of the image centre [µm]")
-    d.add_argument("--bin", type=positive_float("--bin"), metavar="UM", help="distance bin width [µm] (default: grid spacing)")
-    d.add_argument("--model", default="auto", choices=["auto", "disc", "none"], help="model fitted for l_p: auto (disc model for --pattern disc), disc (equivalent-radius disc for any outline), none")
-    d.add_argument("--max-distance", type=positive_float("--max-distance"), metavar="UM", help="use only points within this distance of the edge [µm]")
-    _common(d)
-    d.set_defaults(func=run_decay)
 
-    e = sub.add_parser("energy", help="per-cell strain energy increase after PA, ANOVA, Tukey (Fig. S1f-g)")
-    e.add_argument("table", metavar="CELLS.csv", help="long table with cell_id, condition, time_s, strain_energy_pJ")
-    e.add_argument("--pa-time", type=finite_float("--pa-time"), required=True, metavar="S", help="photoactivation time [s]; baseline = mean before it")
-    e.add_argument("--metric", default="increase_pJ", choices=["increase_pJ", "relative_increase", "baseline_pJ", "peak_pJ"], help="per-cell metric compared by ANOVA/Tukey (default increase_pJ)")
-    # reading lab exports (as optocell fit; docs/formats.md)
-    e.add_argument("--time-col", metavar="NAME", help="time column by its name in the file, e.g. 'Time (min)'")
-    e.add_argument("--energy-col", metavar="NAME", help="strain-energy column by its name, e.g. 'Energy (J)'")
-    e.add_argument("--time-unit", metavar="UNIT", help="unit of a time column whose name has none: s, ms, min, h or frame")
-    e.add_argument("--energy-unit", metavar="UNIT", help="unit of an energy column whose name has none: J, mJ, uJ, nJ, pJ, fJ, aJ")
-    e.add_argument("--frame-interval", type=positive_float("--frame-interval"), metavar="S", help="seconds per frame for a frame column")
-    e.add_argument("--columns", metavar="NAMES", help="column names of a header-less file, comma-separated")
-    _common(e)
-    e.set_defaults(func=run_energy)
+def _checked(run):
+    """The handler ``run`` called with the options checked by their rows (``--out`` as a Path)."""
+    def handler(args) -> int:
+        from .options import checked
 
-    a = sub.add_parser("actin", help="actin fibre orientation and order parameter (Fig. S1e)")
-    a.add_argument("image", metavar="IMAGE", help="actin image, TIFF/PNG, 8 or 16 bit")
-    a.add_argument("--mask", metavar="MASK", help="cell mask image (non-zero = cell)")
-    a.add_argument("--sigma", type=positive_float("--sigma"), default=2.0, metavar="PX", help="structure-tensor window σ [pixels] (default 2)")
-    a.add_argument("--weighting", default="coherence", choices=["coherence", "none"], help="order parameter weighting (default coherence)")
-    _common(a)
-    a.set_defaults(func=run_actin)
+        a = checked(args)
+        a.out = Path(a.out) if a.out is not None else None
+        return run(a)
 
-    h = sub.add_parser("adhesion", help="integrated vinculin signal and adhesion area in a cell mask (Fig. S1d)")
-    h.add_argument("image", metavar="IMAGE", help="vinculin image, TIFF/PNG, 8 or 16 bit")
-    h.add_argument("--mask", metavar="MASK", required=True, help="cell mask image (non-zero = cell), same size as IMAGE")
-    h.add_argument("--pixel-size", type=positive_float("--pixel-size"), default=None, metavar="UM", help="pixel size [µm] (default 1.0 µm with a warning: area_um2 is then in px²)")
-    h.add_argument("--threshold", default="otsu", metavar="METHOD", help="otsu (default), li, triangle or a number (background-subtracted intensity)")
-    h.add_argument("--background", type=finite_float("--background"), default=0.0, metavar="I", help="intensity subtracted before integrating (default 0)")
-    _common(h)
-    h.set_defaults(func=run_adhesion)
-
-    b = sub.add_parser("images", help="actin order or adhesion area of many cells, ANOVA + Tukey across conditions (Fig. S1d-e)")
-    b.add_argument("manifest", metavar="MANIFEST.csv", help="CSV with cell_id, condition, image[, mask]; paths relative to the manifest")
-    b.add_argument("--kind", required=True, choices=["actin", "adhesion"], help="which per-cell analysis to run")
-    b.add_argument("--metric", help="per-cell value compared across conditions (default: order_parameter for actin, area_um2 for adhesion)")
-    b.add_argument("--sigma", type=positive_float("--sigma"), default=2.0, metavar="PX", help="actin: structure-tensor window σ [pixels] (default 2)")
-    b.add_argument("--weighting", default="coherence", choices=["coherence", "none"], help="actin: order parameter weighting")
-    b.add_argument("--pixel-size", type=positive_float("--pixel-size"), default=None, metavar="UM", help="adhesion: pixel size [µm] (default 1.0 with a warning)")
-    b.add_argument("--threshold", default="otsu", metavar="METHOD", help="adhesion: otsu (default), li, triangle or a number")
-    b.add_argument("--background", type=finite_float("--background"), default=0.0, metavar="I", help="adhesion: intensity subtracted first (default 0)")
-    _common(b)
-    b.set_defaults(func=run_images)
-
-    s = sub.add_parser("samples", help="write small synthetic sample inputs for every analysis")
-    s.add_argument("--out", metavar="DIR", type=Path, required=True, help="folder to write the samples into")
-    s.add_argument("--overwrite", action="store_true", help="write into an --out folder holding files optocell did not write (kept)")
-    s.add_argument("--json", action="store_true", help="print the values used as JSON")
-    s.set_defaults(func=run_samples)
+    handler.__name__ = handler.__qualname__ = run.__name__
+    return handler
 
 
 def _report(args, result: dict, keys, written):

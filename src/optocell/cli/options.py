@@ -14,7 +14,7 @@ from ..specs import table as T
 from ..specs.spec import RunSpec
 
 _GROUPS = {"geometry": "geometry", "model": "mechanics", "protocol": "time course", "fit": "fit",
-           "output": "output", "engine": "engine", None: "parameter set"}
+           "output": "output", "engine": "engine", "analysis": "analysis", None: "parameter set"}
 
 
 def add_options(parser: argparse.ArgumentParser, command: str) -> None:
@@ -36,19 +36,40 @@ def add_options(parser: argparse.ArgumentParser, command: str) -> None:
                        help=f"{o.help}{choices}{rng}{shown}")
 
 
-def add_command(sub, name: str, run, help: str, subject: Optional[tuple] = None, doc: Optional[str] = None):
+def add_command(sub, name: str, run, help: str, subject: Optional[tuple] = None, doc: Optional[str] = None,
+                table: Optional[str] = None):
     """Register subcommand ``name``: its rows of the table as flags, ``run`` as handler.
 
     ``subject``: the positional argument as ``(name, {argparse keywords})``; ``doc``: the
-    module docstring shown by ``--help`` (verbatim).
+    module docstring shown by ``--help`` (verbatim); ``table``: the command's name in the
+    ``commands`` column when it differs from ``name`` (``analyze decay`` for ``decay``).
     """
     kw = {"description": doc, "formatter_class": argparse.RawDescriptionHelpFormatter} if doc else {}
     p = sub.add_parser(name, help=help, **kw)
     if subject is not None:
         p.add_argument(subject[0], **subject[1])
-    add_options(p, name)
-    p.set_defaults(func=run)
+    add_options(p, table or name)
+    p.set_defaults(func=run, table_command=table or name)
     return p
+
+
+def table_command(args) -> Optional[str]:
+    """The table name of the command ``args`` were parsed for (``analyze decay``), else the
+    top-level command."""
+    return getattr(args, "table_command", None) or getattr(args, "command", None)
+
+
+def checked(args, command: Optional[str] = None) -> argparse.Namespace:
+    """A copy of ``args`` whose options hold their checked values (given, else the command's
+    default): for commands that need no :class:`~optocell.specs.RunSpec` (``analyze``)."""
+    from ..specs.spec import given_values
+
+    command = command or table_command(args)
+    given = given_values(args, command)
+    ns = argparse.Namespace(**vars(args))
+    for o in T.options_for(command):
+        setattr(ns, o.name, given.get(o.name, o.default_for(command)))
+    return ns
 
 
 def run_spec(args, command: str) -> RunSpec:

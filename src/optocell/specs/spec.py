@@ -150,17 +150,7 @@ class RunSpec:
         Flag values are converted by argparse and range-checked here; ``args.config`` (a TOML
         file, static/simulate) supplies the config layer.
         """
-        given = {}
-        errors = []
-        for o in T.options_for(command):
-            v = getattr(args, o.name, None)
-            if v is None:
-                continue
-            try:
-                given[o.name] = o.check(v, text=True)
-            except InputError as exc:
-                errors.append(exc)
-        raise_all(errors)
+        given = given_values(args, command)
         config = {}
         path = getattr(args, "config", None)
         if path and command in ("static", "simulate"):
@@ -236,6 +226,22 @@ def preset_values(name: str, command: str, pattern: Optional[str] = None) -> dic
             continue
         out[o.name] = v
     return out
+
+
+def given_values(args, command: str) -> dict:
+    """``{name: value}`` of the options of ``command`` given on the command line (``args``: an
+    argparse namespace), each converted and checked by its row; every bad value at once."""
+    given, errors = {}, []
+    for o in T.options_for(command):
+        v = getattr(args, o.name, None)
+        if v is None:
+            continue
+        try:
+            given[o.name] = o.check(v, text=True)
+        except InputError as exc:
+            errors.append(exc)
+    raise_all(errors)
+    return given
 
 
 def check_values(values: Mapping, command: str, where: str = "", noun: str = "option",

@@ -14,16 +14,24 @@ Each row (:class:`Option`) holds, in this order:
               ``"(-1, 0.5]"``; strings: a tuple of choices; ``None``: any value of the type
 ``help``      one line, with the unit in brackets
 ``commands``  where the option exists: subcommands (``static``, ``simulate``, ``fit``,
-              ``batch``, ``analytic``, ``sweep``, ``demo``) and tables (``runs``: the
+              ``batch``, ``analytic``, ``sweep``, ``demo``, ``analyze decay`` ... see
+              :data:`ANALYZE`) and tables (``runs``: the
               ``[base]``/``[[runs]]``/``[sweep.parameters]`` tables of a sweep config,
               ``conditions``: the ``[conditions.NAME]`` tables of a batch)
 ``spec``      the spec class holding it (``geometry``, ``model``, ``protocol``, ``fit``,
-              ``output``, ``engine``), or ``None`` for resolution inputs (``preset``)
+              ``output``, ``engine``), ``analysis`` for options of ``optocell analyze`` only
+              (checked like every row, not part of a :class:`~optocell.specs.RunSpec`), or
+              ``None`` for resolution inputs (``preset``)
 
 and optional keyword columns: ``what`` (the quantity named in range errors),
 ``required`` (commands where the flag is required), ``defaults`` (per-command defaults,
 ``(("fit", None),)``) and ``limits`` (physical magnitudes checked after ``allowed``, e.g.
-``"[1e-6, 1e9]"`` for a modulus in kPa: beyond them the closed forms over- or underflow).
+``"[1e-6, 1e9]"`` for a modulus in kPa: beyond them the closed forms over- or underflow),
+``aliases`` (further spellings of the flag) and ``variants`` (what one command changes of
+the row, made with :func:`variant`: e.g. ``analyze decay`` takes ``--pattern disc|square``
+only and ``--model auto|disc|none``; :func:`options_for` returns the rows as the command
+sees them). One flag is one row: a command that means something else by a flag says so
+in a variant of that row.
 
 How to add an option
 --------------------
@@ -41,6 +49,7 @@ finite) with errors naming the field, ``validate-config`` support and a field
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any, Optional
@@ -60,13 +69,14 @@ TYPES = {
     "profile": "a PA profile name",
     "preset": "a preset name",
     "pattern": "a pattern name",
+    "xy": "X,Y in µm (e.g. -3.5,2)",
 }
 
 MOTOR_NAMES = ("y", "x", "isotropic", "default", "hazard")
 MOTOR_PREFIXES = ("aic:", "tensor:")
 
 _UNITS = (("_um2", "µm²"), ("_kPa_s", "kPa·s"), ("_nN_per_um", "nN/µm"), ("_kPa", "kPa"), ("_um", "µm"),
-          ("_s", "s"))
+          ("_px", "px"), ("_s", "s"))
 
 
 @dataclass(frozen=True)
@@ -95,6 +105,7 @@ class Option:
     defaults: tuple = ()
     limits: str = ""  #: physical magnitudes (a range like ``allowed``) beyond which the model over/underflows
     aliases: tuple = ()  # further command-line spellings of ``flag`` (e.g. an older name)
+    variants: tuple = ()  #: ``((command, ((column, value), ...)), ...)`` made by :func:`variant`
 
     def __post_init__(self):
         if self.type not in TYPES:
@@ -123,6 +134,11 @@ class Option:
         """The default of this option in ``command`` (per-command defaults win)."""
         return dict(self.defaults).get(command, self.default)
 
+    def for_command(self, command: str) -> "Option":
+        """The row as ``command`` sees it (its :func:`variant` applied, if it has one)."""
+        changes = dict(self.variants).get(command)
+        return dataclasses.replace(self, variants=(), **dict(changes)) if changes else self
+
     @property
     def label(self) -> str:
         """The command-line name used in messages: ``--area``, ``--nu-c (nu_c)``."""
@@ -148,11 +164,26 @@ class Option:
             except InputError as exc:  # name the value as the user wrote it
                 raise InputError(str(exc).rsplit(", got ", 1)[0] + f", got {value!r}") from None
             return int(v) if self.type == "int" else float(v)
+        if self.type == "xy":  # a point, or one of the named alternatives in ``allowed``
+            return v
         if self.type == "motor" and isinstance(v, float) and not math.isfinite(v):
             raise InputError(f"{self.name}: angle must be finite, got {value!r}")
         if self.choices and v not in self.choices:
             raise InputError(f"{self.name}: must be one of {', '.join(self.choices)}, got {value!r}")
         return v
+
+
+def variant(command: str, **changes) -> tuple:
+    """One entry of the ``variants`` column: what ``command`` changes of a row.
+
+    >>> o = BY_NAME["model"].for_command("analyze decay")
+    >>> o.type, o.allowed, o.default
+    ('str', ('auto', 'disc', 'none'), 'auto')
+    """
+    for k in changes:
+        if k in ("name", "flag", "key", "commands", "variants"):
+            raise ValueError(f"variant for {command}: {k} is the row's identity, not a per-command change")
+    return (command, tuple(sorted(changes.items())))
 
 
 def parse_range(text: str) -> tuple:
@@ -195,6 +226,8 @@ def _convert(o: Option, value, text: bool):
             raise _type_error(o, value) from None
     if t == "motor":
         return motor_value(value, o.name)
+    if t == "xy":
+        return xy_value(value, o.name, o.choices or ())
     if not isinstance(value, str):
         raise _type_error(o, value)
     if t == "law":
@@ -243,6 +276,23 @@ def motor_value(value, field: str = "motor"):
     return v
 
 
+def xy_value(value, field: str, names: tuple = ()):
+    """``"X,Y"`` (or a pair of numbers) → ``(x, y)`` floats [µm]; a name of ``names`` as is."""
+    if isinstance(value, str) and value.strip() in names:
+        return value.strip()
+    parts = value.split(",") if isinstance(value, str) else value
+    try:
+        if isinstance(parts, (str, bytes)) or len(parts) != 2 or any(isinstance(p, bool) for p in parts):
+            raise ValueError
+        x, y = (float(p) for p in parts)
+    except (TypeError, ValueError):
+        alt = f"{', '.join(names)} or " if names else ""
+        raise InputError(f"{field}: expects {alt}{TYPES['xy']}, got {value!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise InputError(f"{field}: X,Y must be finite, got {value!r}")
+    return (x, y)
+
+
 # --------------------------------------------------------------------------- the rows
 #: static/simulate options, also in sweep run tables
 SIM = ("static", "simulate", "runs")
@@ -256,15 +306,21 @@ COND = ("conditions",)
 PAT = ("pattern",)
 #: unset in fit/batch/conditions: resolved from the preset or the pattern
 FIT_UNSET = (("fit", None), ("batch", None), ("conditions", None))
+#: the subcommands of ``optocell analyze`` (experiment-side analyses, Fig. S1)
+DECAY, ENERGY, ACTIN, ADHESION, IMAGES, SAMPLES = ("analyze decay", "analyze energy", "analyze actin",
+                                                   "analyze adhesion", "analyze images", "analyze samples")
+ANALYZE = (DECAY, ENERGY, ACTIN, ADHESION, IMAGES, SAMPLES)
 
 OPTIONS = [
     # geometry
     Option("pattern", "--pattern", "pattern", "pattern", "disc", None,
            "micropattern name (optocell.patterns.PATTERN_NAMES: disc, donut, hazard, h, crossbow, ...)",
-           SIM + FIT + COND, "geometry"),
+           SIM + FIT + COND + (DECAY,), "geometry",
+           variants=(variant(DECAY, allowed=("disc", "square"), help="named cell outline (needs --area)"),)),
     Option("area", "--area", "area_um2", "float", 1000.0, "(0, inf)",
            "projected cell area [µm²] (the outline's area; named patterns are sized by it unless --size is given)",
-           SIM + FIT + COND + PAT + ("analytic",), "geometry", limits="[1e-3, 1e8]"),
+           SIM + FIT + COND + PAT + ("analytic", DECAY), "geometry", limits="[1e-3, 1e8]", defaults=((DECAY, None),),
+           variants=(variant(DECAY, help="pattern area [µm²] (with --pattern)"),)),
     Option("radius", "--radius", "radius_um", "float", None, "(0, inf)", "disc radius [µm] (instead of --area)",
            ("analytic",), "geometry", limits="[1e-2, 1e4]"),
     Option("size", "--size", "size_um", "float", None, "(0, inf)",
@@ -287,7 +343,9 @@ OPTIONS = [
     Option("outline_image", "--outline-image", "outline_image", "path", None, None,
            "binary mask of the cell outline (default: convex hull of the pattern)", SIM + FIT + COND + PAT, "geometry"),
     Option("pixel_size", "--pixel-size", "pixel_size_um", "float", None, "(0, inf)", "pixel size of the images [µm]",
-           SIM + FIT + COND + PAT, "geometry"),
+           SIM + FIT + COND + PAT + (DECAY, ADHESION, IMAGES), "geometry",
+           variants=tuple(variant(c, help="pixel size [µm] (default 1.0 µm with a warning: area_um2 is then in px²)")
+                          for c in (ADHESION, IMAGES))),
     Option("actin", "--actin", "actin_image", "path", None, None,
            "actin image: motor tensor σ·S(x) n⊗n from its orientation field", SIM, "geometry"),
     Option("mesh_size", "--mesh-size", "mesh_size_um", "float", None, "(0, inf)",
@@ -333,7 +391,10 @@ OPTIONS = [
     # time course
     Option("model", "--model", "model", "law", "kelvin-voigt", None,
            "constitutive law: kelvin-voigt, elastic, maxwell or viscous (aliases: see optocell.laws); "
-           "fits exclude viscous", TC + FIT + COND, "protocol"),
+           "fits exclude viscous", TC + FIT + COND + (DECAY,), "protocol",
+           variants=(variant(DECAY, type="str", allowed=("auto", "disc", "none"), default="auto",
+                             help="model fitted for l_p: auto (disc model for --pattern disc), disc "
+                                  "(equivalent-radius disc for any outline), none"),)),
     Option("profile", "--profile", "profile", "profile", "double-sigmoid", None,
            "PA stress profile: rectangular, exponential, double-sigmoid (alias sigmoid) or none (simulate only)",
            TC + FIT + COND, "protocol"),
@@ -371,7 +432,8 @@ OPTIONS = [
            "paper parameter set (Tables 2-4, optocell.fit.presets), e.g. disc1000, hazard, disc-pulse-50ms; "
            "sets the defaults (and the fit's starting point)", ("simulate", "runs") + FIT, None),
     Option("pa_time", "--pa-time", "pa_time_s", "float", None, "(-inf, inf)",
-           "PA onset in the data [s] (default: the file's pa_time_s column, else 0)", FIT + COND, "fit"),
+           "PA onset in the data [s] (default: the file's pa_time_s column, else 0)", FIT + COND + (ENERGY,), "fit",
+           required=(ENERGY,), variants=(variant(ENERGY, help="photoactivation time [s]; baseline = mean before it"),)),
     Option("decay", "--decay", "decay", "path", None, None,
            "displacement decay profile CSV (distance_um, displacement_um) to fit l_p", FIT, "fit"),
     Option("condition", "--condition", "condition", "str", None, None,
@@ -388,32 +450,63 @@ OPTIONS = [
            "linear: a linear trend of U_s in time fitted jointly (with sigma_back), reported with its error",
            FIT + COND, "fit"),
     Option("time_col", "--time-col", "time_col", "str", None, None,
-           "data: the time column by its name in the file, e.g. 'Time (min)' (docs/formats.md)", FIT, "fit"),
+           "data: the time column by its name in the file, e.g. 'Time (min)' (docs/formats.md)", FIT + (ENERGY,), "fit"),
     Option("energy_col", "--energy-col", "energy_col", "str", None, None,
-           "data: the strain-energy column by its name in the file, e.g. 'Energy (J)'", FIT, "fit"),
+           "data: the strain-energy column by its name in the file, e.g. 'Energy (J)'", FIT + (ENERGY,), "fit"),
     Option("time_unit", "--time-unit", "time_unit", "str", None, None,
-           "data: unit of a time column whose name carries none: s, ms, min, h or frame", FIT, "fit"),
+           "data: unit of a time column whose name carries none: s, ms, min, h or frame", FIT + (ENERGY,), "fit"),
     Option("energy_unit", "--energy-unit", "energy_unit", "str", None, None,
-           "data: unit of an energy column whose name carries none: J, mJ, uJ, nJ, pJ, fJ or aJ", FIT, "fit"),
+           "data: unit of an energy column whose name carries none: J, mJ, uJ, nJ, pJ, fJ or aJ", FIT + (ENERGY,), "fit"),
     Option("frame_interval", "--frame-interval", "frame_interval_s", "float", None, "(0, inf)",
-           "data: seconds per frame, for a frame column [s]", FIT, "fit"),
+           "data: seconds per frame, for a frame column [s]", FIT + (ENERGY,), "fit"),
     Option("columns", "--columns", "columns", "str", None, None,
-           "data: column names of a header-less file, comma-separated (e.g. time_min,strain_energy_J)", FIT, "fit"),
+           "data: column names of a header-less file, comma-separated (e.g. time_min,strain_energy_J)", FIT + (ENERGY,), "fit"),
     Option("retry_failed", "--retry-failed", "retry_failed", "bool", False, None,
            "fit again the cells recorded as failed", ("batch",), "fit"),
     Option("conditions", "--conditions", "conditions", "path", None, None,
            "per-condition pattern/area/lp/... ([conditions.NAME] tables, MAP.toml)", ("batch",), "fit"),
+    # optocell analyze: the experiment-side analyses (Fig. S1)
+    Option("mask", "--mask", "mask_image", "path", None, None,
+           "cell mask image (non-zero = cell); decay: the cell outline instead of --pattern (needs --pixel-size)",
+           (DECAY, ACTIN, ADHESION), "analysis", required=(ADHESION,)),
+    Option("polygon", "--polygon", "polygon_file", "path", None, None,
+           "cell outline as polygon CSV (x_um,y_um) or NPY (N,2), instead of --pattern", (DECAY,), "analysis"),
+    Option("center", "--center", "center_um", "xy", (0.0, 0.0), None,
+           "pattern centre X,Y [µm] (write --center=-3,2 for negative values)", (DECAY,), "analysis"),
+    Option("origin", "--origin", "origin_um", "xy", "center", ("center", "lower_left"),
+           "mask coordinates: center, lower_left or X,Y of the image centre [µm]", (DECAY,), "analysis"),
+    Option("bin", "--bin", "bin_um", "float", None, "(0, inf)", "distance bin width [µm] (default: grid spacing)",
+           (DECAY,), "analysis"),
+    Option("max_distance", "--max-distance", "max_distance_um", "float", None, "(0, inf)",
+           "use only points within this distance of the edge [µm]", (DECAY,), "analysis"),
+    Option("metric", "--metric", "metric", "str", None, None,
+           "per-cell value compared across conditions (default: order_parameter for actin, area_um2 for adhesion)",
+           (ENERGY, IMAGES), "analysis",
+           variants=(variant(ENERGY, allowed=("increase_pJ", "relative_increase", "baseline_pJ", "peak_pJ"),
+                             default="increase_pJ", help="per-cell metric compared by ANOVA/Tukey"),)),
+    Option("kind", "--kind", "kind", "str", None, ("actin", "adhesion"), "which per-cell analysis to run",
+           (IMAGES,), "analysis", required=(IMAGES,)),
+    Option("sigma", "--sigma", "sigma_px", "float", 2.0, "(0, inf)", "actin: structure-tensor window σ [px]",
+           (ACTIN, IMAGES), "analysis"),
+    Option("weighting", "--weighting", "weighting", "str", "coherence", ("coherence", "none"),
+           "actin: order parameter weighting", (ACTIN, IMAGES), "analysis"),
+    Option("threshold", "--threshold", "threshold", "str", "otsu", None,
+           "adhesion: otsu, li, triangle or a number (background-subtracted intensity)", (ADHESION, IMAGES),
+           "analysis"),
+    Option("background", "--background", "background", "float", 0.0, "(-inf, inf)",
+           "adhesion: intensity subtracted before integrating", (ADHESION, IMAGES), "analysis"),
     # output
     Option("out", "--out", "out", "path", None, None, "output folder (see the command's description for its files)",
-           ("static", "simulate", "analytic", "fit", "batch", "sweep"), "output", required=("batch", "sweep")),
+           ("static", "simulate", "analytic", "fit", "batch", "sweep") + ANALYZE, "output",
+           required=("batch", "sweep", SAMPLES)),
     Option("overwrite", "--overwrite", "overwrite", "bool", False, None,
            "write into an --out folder holding files optocell did not write (they are kept)",
-           ("static", "simulate", "analytic", "fit", "batch", "sweep"), "output"),
+           ("static", "simulate", "analytic", "fit", "batch", "sweep") + ANALYZE, "output"),
     Option("force", "--force", "force", "bool", False, None,
            "run even if the mesh or image is estimated not to fit in memory",
-           ("static", "simulate", "fit", "batch", "sweep"), "output"),
+           ("static", "simulate", "fit", "batch", "sweep") + ANALYZE[:-1], "output"),
     Option("json", "--json", "json", "bool", False, None, "print the result as one JSON object",
-           ("static", "simulate", "analytic", "fit", "batch", "sweep"), "output"),
+           ("static", "simulate", "analytic", "fit", "batch", "sweep") + ANALYZE, "output"),
     Option("fields", "--fields", "fields", "bool", False, None,
            "write displacement/traction/stress fields over time (XDMF)", ("simulate",), "output"),
     Option("fields_every", "--fields-every", "fields_every", "int", 10, "[1, inf)", "with --fields: write every N-th step",
@@ -443,14 +536,15 @@ LIBRARY_NAMES = {"d": "bond_spacing", "grading": "mesh_grading", "outline": "haz
 
 
 def options_for(command: str) -> list:
-    """The rows of ``command`` (a subcommand or ``runs``/``conditions``), in table order.
+    """The rows of ``command`` (a subcommand or ``runs``/``conditions``), in table order, as
+    the command sees them (:meth:`Option.for_command`).
 
     Examples
     --------
     >>> [o.flag for o in options_for("analytic")][:3]
     ['--area', '--radius', '--lp']
     """
-    return [o for o in OPTIONS if command in o.commands]
+    return [o.for_command(command) for o in OPTIONS if command in o.commands]
 
 
 def lookup(field: str, command: Optional[str] = None) -> Optional[Option]:
@@ -467,8 +561,8 @@ def lookup(field: str, command: Optional[str] = None) -> Optional[Option]:
     if o is None:
         g = f.lstrip("-").replace("-", "_")
         o = BY_NAME.get(g) or BY_KEY.get(g) or BY_NAME.get(LIBRARY_NAMES.get(f, LIBRARY_NAMES.get(g, "")))
-    if o is not None and command is not None and command not in o.commands:
-        return None
+    if o is not None and command is not None:
+        return o.for_command(command) if command in o.commands else None
     return o
 
 
