@@ -41,14 +41,16 @@ class _Parser(argparse.ArgumentParser):
         self.exit(1, f"optocell: error: {message}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The ``optocell`` parser; with ``only`` (a subcommand name) just that subcommand is
+    registered (a command run imports one subcommand module, not all eleven)."""
     from .. import __version__
 
     parser = _Parser(prog="optocell", description="Active contractile layer on an elastic foundation (Andersen et al. 2023).")
     parser.add_argument("--version", action="version", version=f"optocell {__version__}")
     parser.add_argument("-v", "--verbose", action="count", default=0, help="log more (-v info, -vv debug)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for name in SUBCOMMANDS:
+    for name in [only] if only in SUBCOMMANDS else SUBCOMMANDS:
         try:
             mod = importlib.import_module(f".{name}", __name__)
         except ModuleNotFoundError as exc:  # a subcommand module not present in this build
@@ -59,8 +61,26 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _subcommand_of(argv) -> str | None:
+    """The first word of ``argv`` that is not an option (the subcommand, if the line has one)."""
+    return next((a for a in argv if not a.startswith("-")), None)
+
+
 def main(argv=None) -> int:
-    parser = build_parser()
+    """Run one command line (``sys.argv[1:]`` when ``argv`` is None); returns the exit status.
+
+    Only a real command line (``argv`` None: the ``optocell`` script, ``python -m optocell``)
+    may draw its figures in a forked process (:mod:`.figures`); calls with an explicit
+    ``argv`` (scripts, tests) draw in-process.
+    """
+    from . import figures
+
+    real = argv is None
+    argv = sys.argv[1:] if real else list(argv)
+    figures.allow_fork(real)
+    if real:
+        figures.prestart(argv, _subcommand_of(argv))
+    parser = build_parser(only=_subcommand_of(argv))
     args = parser.parse_args(argv)
     level = logging.WARNING - 10 * min(args.verbose, 2)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")

@@ -28,6 +28,7 @@ from typing import Optional
 from ..errors import InputError
 from . import options
 from .common import print_json, print_table
+from .figures import FigureProcess, figure_process
 
 log = logging.getLogger(__name__)
 
@@ -49,13 +50,18 @@ def check_out(out) -> Optional[Path]:
 
 
 def run(args) -> int:
+    spec = options.run_spec(args, "fit")
+    out = check_out(spec.output.out)
+    with figure_process(out is not None and not spec.output.no_plot) as figures:
+        return _run(args, spec, out, figures)
+
+
+def _run(args, spec, out, figures) -> int:
     from ..fit.data import read_curve
     from ..fit.photoactivation import fit_curve
     from ..io.provenance import software_versions
     from ..specs.fitting import fit_settings, fit_trace, require_lp
 
-    spec = options.run_spec(args, "fit")
-    out = check_out(spec.output.out)
     opts, decay = fit_settings(spec)
     curve = read_curve(args.data, pa_time_s=_pa_time(opts), condition=spec.fit.condition,
                        options=opts.read_options())
@@ -89,7 +95,7 @@ def run(args) -> int:
 
     written = []
     if out is not None:
-        written = _write_outputs(spec, opts, args.data, curve, fit, selection, decay, software_versions())
+        written = _write_outputs(spec, opts, args.data, curve, fit, selection, decay, software_versions(), figures)
         result["out"] = [str(w) for w in written]
     if spec.output.json:
         print_json(result)
@@ -146,11 +152,16 @@ def _print_result(result: dict, fit, selection, opts, desc) -> None:
             print(f"  excluded: {e['model']}: {e['reason']}")
 
 
-def _write_outputs(spec, opts, data_file, curve, fit, selection, decay, versions) -> list:
-    """Build every output in memory first, then publish the folder as a whole."""
+def _write_outputs(spec, opts, data_file, curve, fit, selection, decay, versions, figures=None) -> list:
+    """Build every output in memory first (the figures in the figure process meanwhile), then
+    publish the folder as a whole."""
     from ..fit import presets
-    from ..fit.outputs import fit_columns, fit_document, fit_figures, headline, write_fit_outputs
+    from ..fit.outputs import fit_columns, fit_document, headline, write_fit_outputs
     from ..io.atomic import staged_dir
+
+    job = None
+    if not spec.output.no_plot:
+        job = (figures or FigureProcess(inline=True)).submit("optocell.fit.outputs:fit_figures", fit, curve, selection)
 
     settings = {
         "lp_um": opts.lp_um, "lp_stderr_um": opts.lp_stderr_um, "lp_source": opts.lp_source,
@@ -165,7 +176,7 @@ def _write_outputs(spec, opts, data_file, curve, fit, selection, decay, versions
     doc["data"]["file"] = str(data_file)
     head, _ = headline(fit, selection)
     cols = fit_columns(curve, head)
-    pngs = {} if spec.output.no_plot else fit_figures(fit, curve, selection)
+    pngs = {} if job is None else job.result()
     out = Path(spec.output.out)
     with staged_dir(out, "fit") as tmp:  # published as a whole: no stale selection.* or fit.png
         written = write_fit_outputs(tmp, doc, cols, pngs, selection)

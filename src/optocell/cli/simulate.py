@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
+from types import SimpleNamespace
 
 from . import options
 from .common import print_json, print_table
+from .figures import FigureProcess, figure_process
 
 log = logging.getLogger(__name__)
 
@@ -31,9 +33,14 @@ def build(v: dict):
 
 
 def run(args) -> int:
+    spec = options.run_spec(args, "simulate")
+    with figure_process(bool(spec.output.out) and not spec.output.no_plot) as figures:
+        return _run(spec, figures)
+
+
+def _run(spec, figures) -> int:
     from ..timecourse import simulate
 
-    spec = options.run_spec(args, "simulate")
     v = spec.values()
     system, protocol = build(v)
     progress = None
@@ -63,7 +70,7 @@ def run(args) -> int:
         from ..io.atomic import staged_dir
 
         with staged_dir(spec.output.out, "simulate") as tmp:
-            write_outputs(tmp, system, tc, summary, v, plots=not spec.output.no_plot)
+            write_outputs(tmp, system, tc, summary, v, plots=not spec.output.no_plot, figures=figures)
     if spec.output.json:
         print_json(summary)
     else:
@@ -73,10 +80,22 @@ def run(args) -> int:
     return 0
 
 
-def write_outputs(out: Path, system, tc, summary, v, plots: bool = True) -> None:
-    """energy.csv, summary.json, (fields.xdmf) and, unless ``plots`` is False, energy.png."""
-    from ..io.atomic import write_csv, write_json
+def write_outputs(out: Path, system, tc, summary, v, plots: bool = True, figures=None) -> None:
+    """energy.csv, summary.json, (fields.xdmf) and, unless ``plots`` is False, energy.png.
 
+    ``figures``: a :class:`~optocell.cli.figures.FigureProcess` drawing energy.png while the
+    other files are written (in-process without one).
+    """
+    from ..io.atomic import atomic_path, write_csv, write_json
+
+    job = None
+    if plots:
+        figures = figures or FigureProcess(inline=True)
+        # what the figure shows, nothing more: plain arrays unpickle without importing the
+        # core (optocell.timecourse imports scipy.sparse) in the figure process
+        light = SimpleNamespace(time_s=tc.time_s, strain_energy_pJ=tc.strain_energy_pJ,
+                                sigma_act_kPa=tc.sigma_act_kPa, protocol=SimpleNamespace(law=tc.protocol.law))
+        job = figures.submit("optocell.plot.timecourse:energy_figure", light, name="energy.png")
     write_csv(out / "energy.csv", {
         "time_s": tc.time_s,
         "sigma_act_kPa": tc.sigma_act_kPa,
@@ -84,11 +103,11 @@ def write_outputs(out: Path, system, tc, summary, v, plots: bool = True) -> None
         "total_force_nN": tc.total_force_nN,
     })
     write_json(out / "summary.json", summary)
-    if plots:
-        from ..plot.timecourse import energy_figure
-
-        energy_figure(tc, out / "energy.png")
     if v["fields"]:
         from ..io.fields import write_time_series
 
         write_time_series(out / "fields.xdmf", system, tc.snapshots)
+    if job is not None:
+        for name, data in job.result().items():
+            with atomic_path(out / name) as tmp:
+                tmp.write_bytes(data)

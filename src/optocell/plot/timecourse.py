@@ -6,7 +6,8 @@ from .common import new_figure
 
 
 def energy_figure(tc, path=None, axes=None):
-    if axes is None:
+    own = axes is None
+    if own:
         fig, axes = new_figure(2, 1, figsize=(7, 5.5), sharex=True, gridspec_kw={"height_ratios": [2, 1]})
     else:
         fig = axes[0].figure
@@ -18,9 +19,10 @@ def energy_figure(tc, path=None, axes=None):
     axes[1].plot(tc.time_s, tc.sigma_act_kPa, "C3-", lw=1.2)
     axes[1].set_ylabel("σ_act [kPa]")
     axes[1].set_xlabel("time after PA onset [s]")
+    if own or path is not None:
+        fig.tight_layout()
     if path is not None:
         from .common import save
 
-        fig.tight_layout()
         save(fig, path)
     return axes

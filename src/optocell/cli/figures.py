@@ -1,0 +1,247 @@
+"""Figures drawn beside the computation: a forked child imports matplotlib while the command works.
+
+In a warm ``optocell simulate ... --out`` importing matplotlib (~0.3 s) and drawing the PNG
+(~0.15 s) took as long as everything else together (benchmarks/README.md). On a machine with
+two or more cores this module runs that part in a child process started (``os.fork``) when
+the command starts: the child imports matplotlib and optocell's plot modules while the parent
+imports scipy, loads the cache and computes; the parent then sends the data of a figure
+(pickled), keeps writing its CSV/JSON files while the child draws, and collects the PNG bytes,
+which it writes itself (atomically, inside the command's staged output folder, as before).
+The figures are the same bytes as drawn in-process (same functions, same dpi; tested).
+
+Where fork is not available (Windows), with one CPU, or with ``OPTOCELL_FIGURE_PROCESS=0``
+everything is drawn in-process, as before. An error in the child is raised in the parent as
+a :class:`RuntimeError` (exit status 2); the child never writes files, prints or runs the
+parent's clean-up (it ends with ``os._exit``), and it exits when the parent does (its job pipe
+closes).
+
+Only the command line uses this; the library's plot functions draw in-process.
+"""
+
+from __future__ import annotations
+
+import importlib
+import logging
+import os
+import pickle
+import struct
+import sys
+
+log = logging.getLogger(__name__)
+
+#: modules the child imports while it waits for its first figure
+_WARM = ("matplotlib.figure", "matplotlib.backends.backend_agg", "optocell.plot.common",
+         "optocell.plot.timecourse", "optocell.plot.fit", "optocell.plot.static", "optocell.fit.outputs",
+         "optocell.fit.photoactivation", "optocell.fit.data")
+
+
+def render(target: str, *args, dpi: int = 130, **kwargs) -> dict:
+    """Run the figure builder ``target`` ("module:function") and return ``{name: PNG bytes}``.
+
+    A builder returns either such a dict itself (e.g. ``optocell.fit.outputs:fit_figures``)
+    or the axes of one figure, which is rendered at ``dpi`` under the name ``kwargs["name"]``.
+    """
+    name = kwargs.pop("name", None)
+    mod, fn = target.split(":")
+    result = getattr(importlib.import_module(mod), fn)(*args, **kwargs)
+    if isinstance(result, dict):
+        return result
+    from ..plot.common import png_bytes
+
+    return {name: png_bytes(result, dpi=dpi)}
+
+
+def _enabled() -> bool:
+    if os.environ.get("OPTOCELL_FIGURE_PROCESS", "1").strip() in ("0", "no", "false", "off"):
+        return False
+    if not hasattr(os, "fork") or sys.platform == "win32":
+        return False
+    try:
+        ncpu = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        ncpu = os.cpu_count() or 1
+    return ncpu >= 2
+
+
+class _Pipe:
+    """Length-prefixed pickles over a pair of file descriptors."""
+
+    def __init__(self, rfd: int, wfd: int):
+        self.r, self.w = os.fdopen(rfd, "rb", buffering=0), os.fdopen(wfd, "wb", buffering=0)
+
+    def send(self, obj) -> None:
+        data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+        self.w.write(struct.pack("<Q", len(data)) + data)
+
+    def recv(self):
+        head = self._exactly(8)
+        if head is None:
+            return None
+        body = self._exactly(struct.unpack("<Q", head)[0])
+        return None if body is None else pickle.loads(body)
+
+    def _exactly(self, n: int):
+        chunks, left = [], n
+        while left:
+            b = self.r.read(left)
+            if not b:
+                return None
+            chunks.append(b)
+            left -= len(b)
+        return b"".join(chunks)
+
+
+def _child_main(pipe: _Pipe) -> None:
+    """The child: warm the imports, then render each job until the parent closes the pipe."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle; EOF ends us
+    for mod in _WARM:
+        try:
+            importlib.import_module(mod)
+        except Exception:  # noqa: BLE001 - a missing extra shows when the figure is asked for
+            pass
+    while True:
+        job = pipe.recv()
+        if job is None:
+            return
+        target, args, kwargs = job
+        try:
+            pipe.send(("ok", render(target, *args, **kwargs)))
+        except BaseException as exc:  # noqa: BLE001 - reported to the parent
+            pipe.send(("error", f"{type(exc).__name__}: {exc}"))
+
+
+class FigureProcess:
+    """Renders figures in a forked child (see the module docstring); ``inline`` draws here.
+
+    >>> fp = FigureProcess(inline=True)
+    >>> fp.submit("optocell.cli.figures:_demo_dict").result()
+    {'x.png': b''}
+    """
+
+    def __init__(self, inline: bool = False):
+        self.pid = None
+        self._pipe = None
+        if not inline and _enabled():
+            self._fork()
+
+    def _fork(self) -> None:
+        j_r, j_w = os.pipe()  # jobs: parent → child
+        r_r, r_w = os.pipe()  # results: child → parent
+        sys.stdout.flush()
+        sys.stderr.flush()
+        pid = os.fork()
+        if pid == 0:  # child
+            code = 0
+            try:
+                os.close(j_w)
+                os.close(r_r)
+                _child_main(_Pipe(j_r, r_w))
+            except BaseException:  # noqa: BLE001 - the parent sees a closed pipe
+                code = 1
+            finally:
+                os._exit(code)
+        os.close(j_r)
+        os.close(r_w)
+        self.pid = pid
+        self._pipe = _Pipe(r_r, j_w)
+        log.debug("figure process %d started", pid)
+
+    def submit(self, target: str, *args, **kwargs) -> "_Job":
+        """Start drawing; ``.result()`` of the returned job gives ``{name: PNG bytes}``."""
+        if self._pipe is None:
+            return _Job(None, render(target, *args, **kwargs))
+        self._pipe.send((target, args, kwargs))
+        return _Job(self, None)
+
+    def _collect(self) -> dict:
+        reply = self._pipe.recv()
+        if reply is None:
+            raise RuntimeError("the figure process ended without drawing the figure")
+        status, value = reply
+        if status != "ok":
+            raise RuntimeError(f"drawing a figure failed: {value}")
+        return value
+
+    def close(self) -> None:
+        """End the child (closing its job pipe) and reap it."""
+        if self._pipe is None:
+            return
+        pipe, self._pipe = self._pipe, None
+        for f in (pipe.w, pipe.r):
+            try:
+                f.close()
+            except OSError:
+                pass
+        try:
+            os.waitpid(self.pid, 0)
+        except ChildProcessError:
+            pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+
+class _Job:
+    def __init__(self, proc, value):
+        self._proc, self._value = proc, value
+
+    def result(self) -> dict:
+        if self._proc is not None:
+            self._value, self._proc = self._proc._collect(), None
+        return self._value
+
+
+def _demo_dict() -> dict:  # for the doctest
+    return {"x.png": b""}
+
+
+#: commands that draw through a figure process
+FIGURE_COMMANDS = ("simulate", "fit")
+_state = {"fork": False, "early": None}
+
+
+def allow_fork(allowed: bool) -> None:
+    """Let :func:`figure_process` fork (the CLI's ``main`` allows it for real command lines)."""
+    _state["fork"] = bool(allowed)
+    if not allowed:
+        _drop_early()
+
+
+def prestart(argv, command) -> None:
+    """Fork the figure process at the very start of a command line that will draw figures.
+
+    A cheap look at the words (the command, ``--out``, no ``--no-plots``, no help) lets the
+    child start before the parser and numpy are even imported; if the guess is wrong (e.g. an
+    option is refused) the child exits when the parent does. Lines the guess misses (``out``
+    set in a config file) fork later, in :func:`figure_process`.
+    """
+    words = set(argv)
+    if (command in FIGURE_COMMANDS and _state["fork"]
+            and any(a == "--out" or a.startswith("--out=") for a in argv)
+            and not words & {"--no-plots", "--no-plot", "-h", "--help"}):
+        _state["early"] = FigureProcess()
+
+
+def _drop_early() -> None:
+    early, _state["early"] = _state["early"], None
+    if early is not None:
+        early.close()
+
+
+def figure_process(wanted: bool) -> FigureProcess:
+    """The figure process of this command: forked if ``wanted`` (figures will be drawn) and
+    the command line allows it (the one :func:`prestart` started, or a new one), else inline."""
+    if not wanted or not _state["fork"]:
+        _drop_early()
+        return FigureProcess(inline=True)
+    early, _state["early"] = _state["early"], None
+    return early if early is not None else FigureProcess()
+
+
+__all__ = ["FIGURE_COMMANDS", "FigureProcess", "allow_fork", "figure_process", "prestart", "render"]
