@@ -78,9 +78,39 @@ def main(argv=None) -> int:
     real = argv is None
     argv = sys.argv[1:] if real else list(argv)
     figures.allow_fork(real)
+    command = _subcommand_of(argv)
     if real:
-        figures.prestart(argv, _subcommand_of(argv))
-    parser = build_parser(only=_subcommand_of(argv))
+        figures.prestart(argv, command)
+    code = _main(argv, command)
+    if real and command in QUICK_EXIT:
+        _quick_exit(code)
+    return code
+
+
+#: commands whose command line ends with os._exit once everything is written and flushed
+QUICK_EXIT = ("analytic", "static", "simulate", "fit", "pattern", "config")
+
+
+def _quick_exit(code: int) -> None:
+    """End the process now: flush stdout, stderr and the log handlers, then ``os._exit``.
+
+    Python's teardown of a process that imported scipy and matplotlib (~1000 modules freed one
+    by one) takes 0.05-0.2 s on this project's 2-core machine and does nothing a finished
+    command needs: every output file is already closed and renamed into place, the output
+    lock released, the figure process reaped. Only the commands above do this; batch, sweep,
+    demo and analyze (thread pools, Dask clusters, temporary folders) exit normally.
+    """
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    logging.shutdown()
+    os._exit(code)
+
+
+def _main(argv: list, command) -> int:
+    parser = build_parser(only=command)
     args = parser.parse_args(argv)
     level = logging.WARNING - 10 * min(args.verbose, 2)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
