@@ -203,10 +203,14 @@ def plot_contact_sheet(rows, axes=None, ncols: int = 6, max_cells: int = 120):
     if axes is None:
         from .common import new_figure
 
-        _, axes = new_figure(nrows, ncols, figsize=(2.1 * ncols, 1.7 * nrows + 0.4), squeeze=False,
-                             layout="constrained")
-        axes[0, 0].figure.suptitle("batch fits: data (points) and model (line), strain energy [pJ] vs time [s]",
-                                   fontsize=8)
+        # fixed margins in inches, not constrained layout: the panels are all alike, and the
+        # layout solver's passes over 120 axes took half of the 5-10 s this sheet cost to draw
+        W, H = 2.1 * ncols, 1.7 * nrows + 0.4
+        fig, axes = new_figure(nrows, ncols, figsize=(W, H), squeeze=False)
+        fig.subplots_adjust(left=0.35 / W, right=1 - 0.1 / W, bottom=0.3 / H, top=1 - 0.5 / H, wspace=0.35,
+                            hspace=0.55)
+        fig.suptitle("batch fits: data (points) and model (line), strain energy [pJ] vs time [s]", fontsize=8,
+                     y=1 - 0.1 / H, va="top")
     flat = np.asarray(axes, dtype=object).ravel()
     for ax, r in zip(flat, rows):
         curve = r.get("curve") or {}
