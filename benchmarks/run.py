@@ -91,7 +91,7 @@ MEM_LIMIT_GIB = 8.0
 
 # imported in the workers BEFORE the clock starts ("imports excluded"): optocell imports these
 # lazily on first use
-PREIMPORT = ("skfem", "skfem.helpers", "gmsh", "scipy.signal", "scipy.linalg", "scipy.sparse.linalg",
+PREIMPORT = ("skfem", "skfem.helpers", "gmsh", "scipy.linalg", "scipy.sparse.linalg",
              "cholespy")
 
 TARGETS = {

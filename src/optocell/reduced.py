@@ -463,7 +463,7 @@ class ReducedModel:
         return float(np.max(num / den))
 
     def _integrate(self, lw, ms, tau, dt, tensions, n_run_in, integrator, history):
-        """(c, w) as (n_steps, size) arrays: one IIR filter per mode (see :mod:`optocell.laws`)."""
+        """(c, w) as (n_steps, size) arrays: one linear recurrence per mode, run as a blocked scan (see :mod:`optocell.laws`)."""
         load = ms.g @ tensions.T  # (size, n_steps): Σ_j g_ij T_j(t)
         c, w = lw.modal_run(ms.kappa, tau, dt, load, n_run_in, integrator, history)
         return c.T, (None if w is None else w.T)
