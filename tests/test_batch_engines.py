@@ -102,9 +102,9 @@ def test_engine_choice_and_validation():
     assert isinstance(make_engine("processes", 1), LocalEngine)
     assert isinstance(make_engine("serial"), SerialEngine)
     assert check_scheduler("tcp://10.0.0.1:8786") == "tcp://10.0.0.1:8786"
-    with pytest.raises(InputError, match=r"^--scheduler: "):
+    with pytest.raises(InputError, match=r"^scheduler: "):
         check_scheduler("somewhere")
-    with pytest.raises(InputError, match=r"^--workers: "):
+    with pytest.raises(InputError, match=r"^workers: "):
         make_engine(None, 0)
 
 

@@ -91,16 +91,16 @@ def test_unit_options_header_less_and_whitespace(tmp_path):
     with pytest.raises(InputError) as exc:
         read_curve(p, pa_time_s=PA)
     msg = str(exc.value)
-    assert "--time-unit" in msg and "--energy-unit" in msg and "\n" not in msg  # both problems in one line
+    assert "`time_unit`" in msg and "`energy_unit`" in msg and "\n" not in msg  # both problems in one line
     c = read_curve(p, pa_time_s=PA, options=ReadOptions(time_unit="h", energy_unit="fJ"))
     np.testing.assert_allclose(c.time_s, T, rtol=1e-12)
     np.testing.assert_allclose(c.strain_energy_pJ, U, rtol=1e-14)
     q = _write(tmp_path, "nohead.csv", "\n".join(f"{r(t / 60)},{r(e)}" for t, e in zip(T, U)))
-    with pytest.raises(InputError, match=r"\(no header row\); give the names with --columns"):
+    with pytest.raises(InputError, match=r"\(no header row\); give the names with `columns`"):
         read_curve(q, pa_time_s=PA)
     c2 = read_curve(q, pa_time_s=PA, options=ReadOptions(columns="time_min,strain_energy_pJ"))
     np.testing.assert_allclose(c2.time_s, T)
-    with pytest.raises(InputError, match="^--columns: gives 3 name"):
+    with pytest.raises(InputError, match="^columns: gives 3 name"):
         read_curve(q, options=ReadOptions(columns="a,b,c"))
 
 
@@ -164,9 +164,9 @@ def test_bad_files_one_clear_line(tmp_path):
     assert "time: no column found" in m and "energy: no column found" in m
     assert "columns found: 'Zeit', 'Energie', 'Fehler'" in m and m.startswith(str(tmp_path / "none.csv"))
     m = _bad(tmp_path, "amb.csv", "time_s,energy_pJ,strain_energy_fJ\n1,2,3\n")
-    assert "energy: ambiguous, 2 candidates ('energy_pJ', 'strain_energy_fJ'); choose one with --energy-col" in m
+    assert "energy: ambiguous, 2 candidates ('energy_pJ', 'strain_energy_fJ'); choose one with `energy_col`" in m
     m = _bad(tmp_path, "frames.csv", "frame,strain_energy_pJ\n1,2\n")
-    assert "give --frame-interval SECONDS" in m
+    assert "give `frame_interval` SECONDS" in m
     m = _bad(tmp_path, "unit.csv", "time_s,strain_energy_kWh\n1,2\n")
     assert "energy: no column found" in m
     m = _bad(tmp_path, "text.csv", "time_s;strain_energy_pJ\n0;1\n60;abc\n")
@@ -176,11 +176,11 @@ def test_bad_files_one_clear_line(tmp_path):
     m = _bad(tmp_path, "one.csv", "time_s\n0\n60\n")
     assert "single column" in m
     m = _bad(tmp_path, "explicit.csv", "a,b\n1,2\n")
-    with pytest.raises(InputError, match="--time-col 'Time' is not a column"):
+    with pytest.raises(InputError, match="`time_col` 'Time' is not a column"):
         read_curve(tmp_path / "explicit.csv", options=ReadOptions(time_col="Time", energy_col="b", energy_unit="pJ"))
-    with pytest.raises(InputError, match="^--frame-interval:"):
+    with pytest.raises(InputError, match="^frame_interval:"):
         ReadOptions(frame_interval_s=-1)
-    with pytest.raises(InputError, match="^--energy-unit:"):
+    with pytest.raises(InputError, match="^energy_unit:"):
         ReadOptions(energy_unit="kcal")
 
 

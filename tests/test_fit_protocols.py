@@ -98,9 +98,9 @@ def test_pulse_onsets_checked(traces):
     curve, _ = synthetic_curve(traces[1], "kelvin-voigt", TRUTH, SB, seed=0, dt=1.0)
     from optocell.errors import InputError
 
-    with pytest.raises(InputError, match="^pulse-onsets: the first onset"):
+    with pytest.raises(InputError, match="^pulse_onsets: the first onset"):
         fit_curve(curve, traces[1], "kelvin-voigt", "double-sigmoid", lp_um=LP, pulse_onsets_s=[50.0, 300.0])
-    with pytest.raises(InputError, match="^pulse-onsets: the last onset"):
+    with pytest.raises(InputError, match="^pulse_onsets: the last onset"):
         fit_curve(curve, traces[1], "kelvin-voigt", "double-sigmoid", lp_um=LP, pulse_onsets_s=[0.0, 5000.0])
 
 

@@ -4,6 +4,12 @@ Everything the user can get wrong (a parameter out of range, a bad file, an unkn
 raises :class:`InputError` with a one-line message that names the offending field and the
 allowed range. The CLI catches it, prints the line and exits with status 1. Every other
 exception is a bug and keeps its traceback.
+
+Messages name spec fields, never command-line flags: ``"frame_interval: must be ..."``, and a
+field named inside the text (advice) is written in backticks: ``"...; use a larger `mesh_size`,
+or pass `force`"``. The command line shows each as its flag (``--frame-interval: ...``,
+``--mesh-size``, ``--force``: :func:`optocell.specs.cli_message`); a library user reads the
+field names of the specs and of the keyword arguments.
 """
 
 from __future__ import annotations
@@ -20,9 +26,15 @@ class InputError(ValueError):
     >>> try:
     ...     Cell(E_c=-1.0)
     ... except InputError as exc:
-    ...     print(exc)
-    E_c: must be a finite number > 0 kPa, got -1.0
+    ...     print(exc, "|", exc.field)
+    E_c: must be a finite number > 0 kPa, got -1.0 | E_c
     """
+
+    @property
+    def field(self) -> str:
+        """The field the (first) line names: its text before ``": "``, or ``""``."""
+        head, sep, _ = str(self).partition(": ")
+        return head if sep and "\n" not in head else ""
 
 
 def require(cond: bool, field: str, message: str) -> None:

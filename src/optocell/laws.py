@@ -459,7 +459,7 @@ def run_in_steps(law, run_in_s: Optional[float], tau_c: float, dt: float) -> int
     if n > MAX_RUN_IN_STEPS:  # bounded: a run-in that cannot finish is refused, naming the bound
         what = "the default run-in 3 τ_c" if run_in_s is None else "the run-in"
         raise InputError(f"run_in: {what} = {r:.3g} s is {n:.3g} steps of dt = {dt:g} s, more than the "
-                         f"{MAX_RUN_IN_STEPS:.0e} allowed; give a shorter --run-in [s] or a larger --dt")
+                         f"{MAX_RUN_IN_STEPS:.0e} allowed; give a shorter `run_in` [s] or a larger `dt`")
     return int(math.ceil(n - 1e-9))
 
 

@@ -82,7 +82,7 @@ def check_memory(estimate_bytes: float, field: str, what: str, advice: str) -> N
     if _FORCE.get():
         log.warning("%s; going on (--force)", msg)
         return
-    raise InputError(f"{msg}; {advice}, or pass --force")
+    raise InputError(f"{msg}; {advice}, or pass `force`")
 
 
 def check_mesh_memory(estimate: dict) -> None:
@@ -90,7 +90,7 @@ def check_mesh_memory(estimate: dict) -> None:
     n = estimate["n_dofs"]
     check_memory(n * BYTES_PER_DOF, "mesh_size",
                  f"a mesh of ~{estimate['n_triangles']:.3g} triangles ({n:.3g} DOFs, boundary elements "
-                 f"{estimate['h_boundary_um']:.3g} µm)", "use a larger --mesh-size")
+                 f"{estimate['h_boundary_um']:.3g} µm)", "use a larger `mesh_size`")
 
 
 #: full FE time stepping: measured ~1.2e-7 s per DOF and step (6.8k DOFs, 0.85 ms per step)
@@ -109,8 +109,8 @@ def check_time_steps(n_steps: int, n_dofs: int, field: str = "backend") -> None:
     if _FORCE.get():
         log.warning("%s; going on (--force)", msg)
         return
-    raise InputError(f"{msg}; use --backend auto (reduced model), a larger --dt, a shorter run-in or a coarser "
-                     "mesh, or pass --force")
+    raise InputError(f"{msg}; use `backend` auto (reduced model), a larger `dt`, a shorter run-in or a coarser "
+                     "mesh, or pass `force`")
 
 
 def image_shape(path) -> tuple | None:

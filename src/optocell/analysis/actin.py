@@ -91,7 +91,7 @@ def check_sigma(sigma_px: float, shape) -> float:
     taps = 6.0 * float(np.prod(shape)) * (8.0 * s + 1.0)
     if taps > MAX_FILTER_TAPS:
         raise InputError(f"sigma: {s:g} px on a {shape[0]} × {shape[1]} image needs ~{taps:.2g} filter taps, "
-                         f"more than the {MAX_FILTER_TAPS:.0e} bound (minutes); use a smaller --sigma or a "
+                         f"more than the {MAX_FILTER_TAPS:.0e} bound (minutes); use a smaller `sigma` or a "
                          "downsampled image")
     return s
 

@@ -381,7 +381,7 @@ def decay_profile(grid: DisplacementGrid, outline: Outline, bin_um: float | None
     mean = s1 / n
     var = np.maximum(s2 / n - mean**2, 0.0)
     if not np.any(ks >= 0):
-        raise InputError("outline: no grid point lies inside the cell outline (check --center/--area or the mask)")
+        raise InputError("outline: no grid point lies inside the cell outline (check `center`/`area` or the mask)")
     return DecayProfile((ks + 0.5) * h, mean, np.sqrt(var), n, h)
 
 

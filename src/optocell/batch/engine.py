@@ -270,7 +270,7 @@ class DaskEngine(Engine):
         try:
             import distributed  # noqa: F401
         except ImportError:
-            raise InputError(f"--scheduler: {DASK_HINT}") from None
+            raise InputError(f"scheduler: {DASK_HINT}") from None
         self.scheduler = scheduler
         self.workers = int(workers or default_workers())
         self.timeout_s = timeout_s
@@ -391,7 +391,7 @@ def check_workers(workers) -> Optional[int]:
     """``None`` (all usable CPUs) or a whole number from 1 to 4096."""
     if workers is None:
         return None
-    bad = InputError(f"--workers: must be a whole number from 1 to 4096, got {workers!r}")
+    bad = InputError(f"workers: must be a whole number from 1 to 4096, got {workers!r}")
     if isinstance(workers, bool):
         raise bad
     try:
@@ -414,7 +414,7 @@ def check_scheduler(scheduler: Optional[str]) -> Optional[str]:
         return s
     if "://" in s and len(s.split("://", 1)[1]) > 0:
         return s
-    raise InputError(f"--scheduler: must be 'local' (Dask LocalCluster), 'serial', 'processes' or a Dask "
+    raise InputError(f"scheduler: must be 'local' (Dask LocalCluster), 'serial', 'processes' or a Dask "
                      f"scheduler address like tcp://HOST:8786, got {scheduler!r}")
 
 

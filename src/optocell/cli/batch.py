@@ -97,9 +97,11 @@ def run(args) -> int:
     print_table({"cells": len(res.rows), "ok": res.cells_ok, "failed": res.cells_failed,
                  "fitted now": res.cells_fitted, "reused": res.cells_reused, "engine": res.engine.get("engine"),
                  "wall_s": res.wall_s})
+    from ..specs.spec import cli_message
+
     for r in res.rows:
-        if r["status"] != "ok":
-            print(f"failed: {r['cell_id']} ({r['condition']}): {r['reason']}")
+        if r["status"] != "ok":  # the library's reason, its fields shown as the flags of batch
+            print(f"failed: {r['cell_id']} ({r['condition']}): {cli_message(r['reason'], 'batch')}")
     names = [Path(w).name for w in res.written if Path(w).parent.name != "curves"]
     extra = " and cells/*.json" + (", curves/*.csv" if any(Path(w).parent.name == "curves" for w in res.written) else "")
     print(f"wrote {', '.join(names)}{extra} to {out}")

@@ -75,7 +75,7 @@ CANONICAL = {"time": "time_s", "energy": "strain_energy_pJ", "std": "std_pJ", "s
              "cell_id": "cell_id", "condition": "condition", "pa_time": "pa_time_s"}
 KIND = {"time": "time", "pa_time": "time", "energy": "energy", "std": "energy", "sem": "energy", "n": None,
         "cell_id": "text", "condition": "text"}
-_EXPECTED = {"time": "time_s, time_min, time_h, frame (with --frame-interval) or e.g. 'Time (min)'",
+_EXPECTED = {"time": "time_s, time_min, time_h, frame (with `frame_interval`) or e.g. 'Time (min)'",
              "energy": "strain_energy_pJ, strain_energy_fJ, strain_energy_J or e.g. 'Energy (J)'",
              "cell_id": "cell_id", "condition": "condition"}
 
@@ -99,12 +99,12 @@ class ReadOptions:
             except (TypeError, ValueError):
                 v = float("nan")
             if not (v > 0 and math.isfinite(v)):
-                raise InputError(f"--frame-interval: must be a finite number of seconds > 0, got {self.frame_interval_s!r}")
+                raise InputError(f"frame_interval: must be a finite number of seconds > 0, got {self.frame_interval_s!r}")
             object.__setattr__(self, "frame_interval_s", v)
         if self.time_unit is not None and _time_unit(self.time_unit) is None:
-            raise InputError(f"--time-unit: unknown time unit {self.time_unit!r}; choose s, ms, min, h or frame")
+            raise InputError(f"time_unit: unknown time unit {self.time_unit!r}; choose s, ms, min, h or frame")
         if self.energy_unit is not None and _unit_key(self.energy_unit) not in ENERGY_UNITS:
-            raise InputError(f"--energy-unit: unknown energy unit {self.energy_unit!r}; choose J, mJ, uJ, nJ, pJ, fJ or aJ")
+            raise InputError(f"energy_unit: unknown energy unit {self.energy_unit!r}; choose J, mJ, uJ, nJ, pJ, fJ or aJ")
         if isinstance(self.columns, str):
             object.__setattr__(self, "columns", tuple(c.strip() for c in self.columns.split(",")))
 
@@ -238,7 +238,7 @@ def _choose(role: str, header: list, opts: ReadOptions, problems: list, required
     if explicit is not None:
         hits = [h for h in header if h == explicit.strip()] or [h for h in header if h.lower() == explicit.strip().lower()]
         if not hits:
-            problems.append(f"{role}: --{role}-col {explicit!r} is not a column")
+            problems.append(f"{role}: `{role}_col` {explicit!r} is not a column")
             return None
         return hits[0]
     cands = [h for h in header if h and role_of(h) == role]
@@ -251,13 +251,13 @@ def _choose(role: str, header: list, opts: ReadOptions, problems: list, required
     if len(cands) > 1:
         if role in ("time", "energy"):
             problems.append(f"{role}: ambiguous, {len(cands)} candidates ({', '.join(map(repr, cands))}); "
-                            f"choose one with --{role}-col")
+                            f"choose one with `{role}_col`")
         else:
             problems.append(f"{CANONICAL[role]}: ambiguous, {len(cands)} candidates ({', '.join(map(repr, cands))}); "
                             "rename or remove all but one")
         return None
     if required:
-        hint = f" (choose one with --{role}-col)" if role in ("time", "energy") else ""
+        hint = f" (choose one with `{role}_col`)" if role in ("time", "energy") else ""
         problems.append(f"{role}: no column found (expected {_EXPECTED.get(role, CANONICAL[role])}){hint}")
     return None
 
@@ -275,7 +275,7 @@ def _unit_for(role: str, col: str, opts: ReadOptions, chosen: dict, problems: li
         unit = opts.energy_unit or split_name(chosen["energy"])[1]
     if unit is None:
         what = "s, min, h or frame" if kind == "time" else "J, nJ, pJ or fJ"
-        flag = f"--{role}-unit" if role in ("time", "energy") else "a unit in its name"
+        flag = f"`{role}_unit`" if role in ("time", "energy") else "a unit in its name"
         problems.append(f"{role}: column {col!r} carries no unit (e.g. {CANONICAL[role]}); give {flag} ({what})")
         return None
     if kind == "time":
@@ -285,7 +285,7 @@ def _unit_for(role: str, col: str, opts: ReadOptions, chosen: dict, problems: li
             return None
         if f == "frame":
             if opts.frame_interval_s is None:
-                problems.append(f"{role}: column {col!r} counts frames; give --frame-interval SECONDS")
+                problems.append(f"{role}: column {col!r} counts frames; give `frame_interval` SECONDS")
                 return None
             return Fraction(repr(opts.frame_interval_s)), f"frame (interval {opts.frame_interval_s:g} s)"
         return f, unit

@@ -29,7 +29,7 @@ DRIFT_MODELS = ("none", "linear")
 def check_drift(name) -> str:
     key = "none" if name is None else str(name).strip().lower()
     if key not in DRIFT_MODELS:
-        raise InputError(f"baseline-drift: {name!r}; choose none or linear")
+        raise InputError(f"baseline_drift: {name!r}; choose none or linear")
     return key
 
 
@@ -67,12 +67,12 @@ def fit_level_and_drift(energy_pJ, unit_pJ, tau_s, sigma_pJ=None) -> tuple[float
     sw = np.sqrt(w)
     A = np.column_stack([Uu, tau]) * sw[:, None]
     if U.size < 3:
-        raise InputError("baseline-drift: a linear drift needs ≥ 3 frames before PA")
+        raise InputError("baseline_drift: a linear drift needs ≥ 3 frames before PA")
     coef, *_ = np.linalg.lstsq(A, U * sw, rcond=None)
     s, beta = float(coef[0]), float(coef[1])
     if not s > 0:
         raise InputError("strain_energy_pJ: the pre-PA energies give no positive background level with a linear "
-                         "drift; check the data or use --baseline-drift none")
+                         "drift; check the data or use `baseline_drift` none")
     r = A @ coef - U * sw
     n = U.size
     rss = float(r @ r)

@@ -708,7 +708,7 @@ def fit_photoactivation(curve, forward: Forward, profile: str = "double-sigmoid"
     if baseline is None:
         baseline = fit_baseline(curve, forward, drift=drift)
     elif linear and baseline.drift is None:
-        raise InputError("baseline-drift: the given baseline was fitted without drift")
+        raise InputError("baseline_drift: the given baseline was fitted without drift")
     pa = float(curve.pa_time_s)
     offsets = None if onsets is None else [o - pa for o in onsets]
     window = offsets[1] if offsets else None
@@ -760,16 +760,16 @@ def _check_onsets(pulse_onsets_s, curve) -> Optional[list]:
     try:
         onsets = sorted(float(o) for o in pulse_onsets_s)
     except (TypeError, ValueError):
-        raise InputError(f"pulse-onsets: expected numbers [s], got {pulse_onsets_s!r}") from None
+        raise InputError(f"pulse_onsets: expected numbers [s], got {pulse_onsets_s!r}") from None
     if not onsets or not all(math.isfinite(o) for o in onsets):
-        raise InputError("pulse-onsets: give at least one finite onset time [s]")
+        raise InputError("pulse_onsets: give at least one finite onset time [s]")
     if len(set(onsets)) < len(onsets):
-        raise InputError("pulse-onsets: onset times must differ")
+        raise InputError("pulse_onsets: onset times must differ")
     if abs(onsets[0] - curve.pa_time_s) > 1e-9 * max(1.0, abs(onsets[0])):
-        raise InputError(f"pulse-onsets: the first onset ({onsets[0]:g} s) must be the PA onset of the curve "
-                         f"({curve.pa_time_s:g} s); give --pa-time {onsets[0]:g} or leave --pa-time out")
+        raise InputError(f"pulse_onsets: the first onset ({onsets[0]:g} s) must be the PA onset of the curve "
+                         f"({curve.pa_time_s:g} s); give `pa_time` {onsets[0]:g} or leave `pa_time` out")
     if onsets[-1] >= float(curve.time_s[-1]):
-        raise InputError(f"pulse-onsets: the last onset ({onsets[-1]:g} s) is after the data end ({curve.time_s[-1]:g} s)")
+        raise InputError(f"pulse_onsets: the last onset ({onsets[-1]:g} s) is after the data end ({curve.time_s[-1]:g} s)")
     return onsets
 
 

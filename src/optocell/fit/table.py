@@ -209,7 +209,7 @@ def read_raw_table(path, columns: Optional[Sequence[str]] = None) -> RawTable:
     if names is None:
         if first_numeric:
             raise InputError(f"{name}: the first line holds numbers, not column names (no header row); give the "
-                             f"names with --columns, e.g. --columns time_min,strain_energy_J")
+                             f"names with `columns`, e.g. `columns` time_min,strain_energy_J")
         header, body, lines, header_from = tuple(rows[0]), rows[1:], [n for n, _ in numbered[1:]], "file"
     else:
         if first_numeric:
@@ -237,7 +237,7 @@ def _column_names(columns, n_fields: int, name: str) -> Optional[tuple]:
         columns = [c for c in columns.split(",")]
     names = tuple(str(c).strip() for c in columns)
     if len(names) != n_fields or any(not c for c in names):
-        raise InputError(f"--columns: gives {len(names)} name(s) ({', '.join(names)}) but {name} has {n_fields} "
+        raise InputError(f"columns: gives {len(names)} name(s) ({', '.join(names)}) but {name} has {n_fields} "
                          "columns; give one non-empty name per column, comma-separated")
     return names
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import re
 from typing import Any, ClassVar, Mapping, Optional
 
 from ..errors import InputError, InputErrors
@@ -292,16 +293,31 @@ def cli_message(message: str, command: str) -> str:
     """A library/spec error line with its field as the command-line flag of ``command``.
 
     ``"area: must be ..."`` → ``"--area: must be ..."``; ``"nu_c: ..."`` → ``"--nu-c (nu_c): ..."``.
-    Lines whose field is not an option of ``command`` are returned unchanged.
+    Lines whose field is not an option of ``command`` are returned unchanged. Fields named
+    inside the text in backticks (advice such as ``pass `force` ``) become flags too.
 
     Examples
     --------
     >>> cli_message("nu_c: Poisson ratio must lie in (-1, 0.5], got 0.7", "static")
     '--nu-c (nu_c): Poisson ratio must lie in (-1, 0.5], got 0.7'
+    >>> cli_message("backend: full FE time stepping would take ~900 s; use `backend` auto or pass `force`", "simulate")
+    '--backend: full FE time stepping would take ~900 s; use --backend auto or pass --force'
     """
     lines = []
     for line in message.splitlines() or [message]:
         field, sep, rest = line.partition(": ")
         o = T.lookup(field, command) if sep and not field.startswith("-") else None
-        lines.append(f"{o.label}: {rest}" if o is not None else line)
+        line = f"{o.label}: {rest}" if o is not None else line
+        lines.append(_REF.sub(lambda m: _flag(m.group(1), command), line))
     return "\n".join(lines)
+
+
+#: a field named inside a message: ```force```, ```mesh_size``` (see :mod:`optocell.errors`)
+_REF = re.compile(r"`([A-Za-z][A-Za-z0-9_]*)`")
+
+
+def _flag(name: str, command: str) -> str:
+    """The flag of field ``name`` in ``command``; the bare name where the command has no such
+    option (a sweep run table, say, where the field is also the key)."""
+    o = T.lookup(name, command)
+    return o.flag if o is not None else name
