@@ -217,6 +217,9 @@ class Law:
     name: ClassVar[str] = ""
     fluid: ClassVar[bool] = False  # no steady state: start at rest with a run-in
     history: ClassVar[bool] = False  # carries the Maxwell history field w
+    #: why a measured strain-energy curve cannot be fitted with this law ("": it can; the fit's
+    #: list of laws, ``optocell.fit.photoactivation.FIT_LAWS``, follows from it)
+    fit_excluded: ClassVar[str] = ""
 
     def __repr__(self) -> str:
         return f"<law {self.name}>"
@@ -340,6 +343,8 @@ class KelvinVoigt(Law):
 class Viscous(Law):
     name = "viscous"
     fluid = True
+    fit_excluded = ("a purely viscous layer has no steady state, it keeps contracting under the constant "
+                    "background stress, so it cannot hold the steady baseline energy (Section 7)")
 
     def step_matrix(self, K, A, M_Y, tau, dt):
         return (tau * K + dt * M_Y).tocsr(), f"viscous dt={dt!r}"

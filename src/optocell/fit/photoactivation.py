@@ -54,19 +54,18 @@ import numpy as np
 
 from ..activation import NoActivation, PROFILE_NAMES, PulseTrain, Rectangular, make_profile, param_names  # noqa: F401
 from ..errors import InputError
+from ..laws import LAW_CLASSES
 from . import stats
 
 log = logging.getLogger(__name__)
 
 TraceFn = Callable[[str, np.ndarray, float, np.ndarray], np.ndarray]
 
-#: the constitutive laws a curve can be fitted with (Section 2)
-FIT_LAWS = ("elastic", "kelvin-voigt", "maxwell")
+#: the constitutive laws a curve can be fitted with (Section 2), in name order: every law of
+#: :data:`optocell.laws.LAW_CLASSES` whose ``fit_excluded`` is empty
+FIT_LAWS = tuple(sorted(n for n, c in LAW_CLASSES.items() if not c.fit_excluded))
 #: laws excluded from fitting, with the reason
-EXCLUDED_LAWS = {
-    "viscous": "excluded: a purely viscous layer has no steady state, it keeps contracting under the constant "
-               "background stress, so it cannot hold the steady baseline energy (Section 7)",
-}
+EXCLUDED_LAWS = {n: f"excluded: {c.fit_excluded}" for n, c in LAW_CLASSES.items() if c.fit_excluded}
 #: keys of the command-line/JSON contract, in order
 CONTRACT_KEYS = ("sigma_back_kPa", "sigma0_kPa", "sigma_max_kPa", "t_act_s", "t_rel_s", "tau_act_s", "tau_rel_s")
 
