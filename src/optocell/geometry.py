@@ -24,7 +24,7 @@ from typing import Iterable, Optional, Union
 import numpy as np
 
 from .errors import InputError
-from .patterns import AnnularSector, Circle, Pattern, Polygon
+from .shapes import AnnularSector, Circle, Pattern, Polygon
 
 #: relative area by which the adhesive region may stick out of the outline (round-off)
 OUTSIDE_TOL = 1e-9

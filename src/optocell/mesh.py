@@ -29,7 +29,7 @@ from typing import Optional, Union
 import numpy as np
 
 from .errors import InputError, require_positive
-from .patterns import AnnularSector, Circle, Pattern, Polygon, Segment
+from .shapes import AnnularSector, Circle, Pattern, Polygon, Segment
 
 log = logging.getLogger(__name__)
 

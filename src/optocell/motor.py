@@ -39,7 +39,7 @@ from typing import Callable, Optional, Union
 import numpy as np
 
 from .errors import InputError
-from .patterns import Pattern
+from .shapes import Pattern
 
 
 def uniaxial(phi_deg: float) -> np.ndarray:

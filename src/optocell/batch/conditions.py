@@ -23,7 +23,8 @@ from typing import Mapping, Optional
 from ..errors import InputError, InputErrors
 from ..specs import table as T
 from ..specs.fitting import FitOptions, fit_options, require_lp
-from ..specs.spec import RunSpec, check_values, relabel
+from ..specs.check import check_values, relabel
+from ..specs.spec import RunSpec
 
 log = logging.getLogger(__name__)
 

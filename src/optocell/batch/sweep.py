@@ -79,7 +79,7 @@ def option_names() -> list:
 
 def _check_value(name: str, value, where: str):
     """One option value → its typed value, checked by its table row (errors named ``where``)."""
-    from ..specs.spec import relabel
+    from ..specs.check import relabel
 
     if isinstance(value, (list, dict)):
         raise InputError(f"{where}: expects {_type_word(_opt(name))}, got {value!r}")
@@ -232,7 +232,7 @@ def _fmt(v) -> str:
 
 def _build(v: dict):
     """Library objects of one run, exactly as ``optocell simulate`` builds them (no mesh)."""
-    from ..io.build import build_simulation
+    from ..specs.build import build_simulation
 
     return build_simulation(v)
 

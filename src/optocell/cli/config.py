@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Optional
 
 from ..errors import InputError
 
@@ -35,9 +36,31 @@ def run_init(args) -> int:
     return 0
 
 
-def run_validate(args) -> int:
-    from ..specs.config import validate_file
+def validate_file(path, command: Optional[str] = None) -> tuple[str, int]:
+    """Check a TOML file as its command would → ``(kind, number of runs/keys/conditions)``:
+    a sweep config by :mod:`optocell.batch.sweep`, a conditions map by
+    :mod:`optocell.batch.conditions`, a run config by :mod:`optocell.specs.validate`.
 
+    Raises :class:`InputError` (or :class:`~optocell.errors.InputErrors` with every problem found).
+    """
+    from ..specs.config import file_kind, read_toml
+
+    data = read_toml(path, "config")
+    kind = command or file_kind(data)
+    if kind == "sweep":
+        from ..batch.sweep import check_sweep_config
+
+        return kind, len(check_sweep_config(data, collect=True))
+    if kind == "conditions":
+        from ..batch.conditions import check_conditions
+
+        return kind, len(check_conditions(data, collect=True))
+    from ..specs.validate import validate_run_config
+
+    return kind, validate_run_config(data, path, kind)
+
+
+def run_validate(args) -> int:
     kind, n = validate_file(args.path, args.for_command)
     what = {"sweep": f"sweep configuration ({n} runs)", "conditions": f"conditions map ({n} conditions)"}
     print(f"{args.path}: valid {what.get(kind, f'[{kind}] configuration ({n} keys set)')}")

@@ -82,7 +82,7 @@ def describe(pattern, mesh=None) -> dict:
 
 
 def run(args) -> int:
-    from ..io.build import build_pattern
+    from ..specs.build import build_pattern
 
     v = _values(args)
     pattern = build_pattern(v)

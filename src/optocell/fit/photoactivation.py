@@ -120,26 +120,20 @@ def system_trace(system) -> TraceFn:
 
 def build_trace(pattern="disc", area_um2: float = 1000.0, lp_um: float = 3.75, motor="default",
                 mesh_size_um: Optional[float] = None, model=None, pa_region=None, mesh_grading=None,
-                pattern_options=None, pa_motor=None) -> TraceFn:
+                pa_motor=None) -> TraceFn:
     """Build (once; cached by :func:`optocell.system.build_system`) the system of a pattern and
     return its energy trace function. ``pattern``: a name or a built
     :class:`~optocell.patterns.Pattern`; ``motor``: a spec or a built
     :class:`~optocell.motor.MotorField`; ``pa_region``: a region object (see
-    ``optocell.io.build.build_pa_region``) for local PA; ``pattern_options``: further pattern
-    options ``((name, value), ...)`` as in the option table (size, arm_width, pattern_file, ...);
+    ``optocell.specs.build.build_pa_region``) for local PA (a pattern with further options, a
+    pattern file or an image: build it first, e.g. with ``optocell.specs.build.build_pattern``);
     ``pa_motor``: orientation of the PA stress (default: ``motor``'s)."""
     from ..motor import MotorField, motor_field
     from ..params import Model
     from ..patterns import make_pattern
     from ..system import build_system
 
-    if isinstance(pattern, str) and pattern_options:  # size, arm width, a pattern file, ...
-        from ..specs.build import build_pattern
-
-        opts = {k: val for k, val in dict(pattern_options).items() if not k.endswith("_sha256")}
-        pat = build_pattern({"pattern": pattern, "area": area_um2, **opts})
-    else:
-        pat = make_pattern(pattern, area_um2) if isinstance(pattern, str) else pattern
+    pat = make_pattern(pattern, area_um2) if isinstance(pattern, str) else pattern
     mdl = Model(lp=lp_um) if model is None else model.with_lp(lp_um)
     mot = motor if isinstance(motor, MotorField) else motor_field(motor, pat)
     kw = {"pa_region": pa_region} if pa_region is not None else {}

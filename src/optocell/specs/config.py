@@ -1,19 +1,19 @@
-"""TOML files of the spec layer: ``[static]``/``[simulate]`` configs, templates, validation.
+"""TOML files of the spec layer: reading, ``[static]``/``[simulate]`` configs, templates.
 
-``validate-config`` (:func:`validate_file`) recognises the three kinds of TOML file by their
-tables: a run config (``[simulate]`` or ``[static]``), a sweep config (``[sweep]``,
-:mod:`optocell.batch.sweep`) and a batch conditions map (``[conditions.NAME]``,
-:mod:`optocell.batch.conditions`), and runs the same checks as the command that reads it,
-reporting every problem at once.
+:func:`file_kind` tells the three kinds of TOML file apart by their tables: a run config
+(``[simulate]`` or ``[static]``, checked by :func:`optocell.specs.validate.validate_run_config`),
+a sweep config (``[sweep]``, :mod:`optocell.batch.sweep`) and a batch conditions map
+(``[conditions.NAME]``, :mod:`optocell.batch.conditions`); ``optocell validate-config`` runs
+the checks of the command that reads each (the batch modules use this one, never the reverse).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
 
-from ..errors import InputError, InputErrors
+from ..errors import InputError
 from . import table as T
+from .check import check_values
 
 RUN_TABLES = ("static", "simulate")
 CLI_ONLY = T.CLI_ONLY
@@ -50,8 +50,6 @@ def config_table(data: dict, path, command: str) -> dict:
 def check_config(table: dict, command: str, source: str) -> dict:
     """Check a config table (keys with units, or short names) → ``{name: value}``; every bad
     key or value is reported (one line each)."""
-    from .spec import check_values
-
     return check_values(table, command, where=f"{source}: ", noun="key", exclude=CLI_ONLY)
 
 
@@ -69,61 +67,6 @@ def file_kind(data: dict) -> str:
     if "conditions" in data:
         return "conditions"
     return "static" if "static" in data and "simulate" not in data else "simulate"
-
-
-def validate_file(path, command: Optional[str] = None) -> tuple[str, int]:
-    """Check a TOML file as its command would → ``(kind, number of runs/keys/conditions)``.
-
-    Raises :class:`InputError` (or :class:`InputErrors` with every problem found).
-    """
-    data = read_toml(path, "config")
-    kind = command or file_kind(data)
-    if kind == "sweep":
-        from ..batch.sweep import check_sweep_config
-
-        return kind, len(check_sweep_config(data, collect=True))
-    if kind == "conditions":
-        from ..batch.conditions import check_conditions
-
-        return kind, len(check_conditions(data, collect=True))
-    return kind, validate_run_config(data, path, kind)
-
-
-def validate_run_config(data: dict, path, command: str) -> int:
-    """The checks of ``optocell static|simulate CONFIG`` without meshing → number of keys set."""
-    from .build import build_model, build_motor, build_pattern, build_simulation
-    from .spec import RunSpec
-
-    p = Path(path)
-    source = f"config {p.name} [{command}]"
-    errors = []
-    try:
-        cfg = check_config(config_table(data, path, command), command, source)
-    except InputErrors as exc:
-        raise InputErrors(exc.errors) from None
-    run = RunSpec.resolve(command, config=cfg)
-    v = run.values()
-    try:  # the objects the command builds (static: model, pattern, motor)
-        if command == "static":
-            build_motor(v, build_pattern(v))
-            build_model(v)
-        else:
-            build_simulation(v)
-    except InputError as exc:
-        errors.append(InputError(f"{source}: {str(exc)}"))
-    if not errors:  # the mesh checks of the command (size bound, memory estimate), without meshing
-        from ..mesh import plan_mesh
-        from .build import build_pa_region
-
-        try:
-            model, pattern = build_model(v), build_pattern(v)
-            plan_mesh(pattern, v.get("mesh_size"), build_pa_region(v) if command != "static" else None,
-                      v.get("mesh_grading"), model.penetration_length)
-        except InputError as exc:
-            errors.append(InputError(f"{source}: {str(exc)}"))
-    if errors:
-        raise InputErrors(errors)
-    return len(cfg)
 
 
 def template(command: str = "simulate") -> str:

@@ -242,9 +242,13 @@ def fit_trace(opts: FitOptions):
     from . import build as B
 
     v = fit_system_values(opts)
-    trace = build_trace(opts.pattern, opts.area_um2, float(opts.lp_um), opts.motor, mesh_size_um=opts.mesh_size_um,
+    pattern = opts.pattern
+    if opts.pattern_options:  # size, arm width, a pattern file, ...: the pattern the command builds
+        extra = {k: val for k, val in dict(opts.pattern_options).items() if not k.endswith("_sha256")}
+        pattern = B.build_pattern({"pattern": opts.pattern, "area": opts.area_um2, **extra})
+    trace = build_trace(pattern, opts.area_um2, float(opts.lp_um), opts.motor, mesh_size_um=opts.mesh_size_um,
                         model=B.build_model(v), pa_region=B.build_pa_region(v), mesh_grading=v.get("mesh_grading"),
-                        pattern_options=opts.pattern_options, pa_motor=opts.pa_motor)
+                        pa_motor=opts.pa_motor)
     system = getattr(trace, "system", None)
     if system is not None and abs(system.model.penetration_length / float(opts.lp_um) - 1) > 1e-9:
         raise RuntimeError(f"the fit reports l_p = {opts.lp_um:g} µm but its system uses "
@@ -285,7 +289,8 @@ _FIELD_NAMES = {"dt_max_s": "dt"}
 
 def fit_options_from(values: Mapping, command: str = "batch", decay=None) -> FitOptions:
     """:func:`fit_options` from ``{name or key: value}`` (e.g. ``{"area_um2": 500, "lp_um": 2.65}``)."""
-    from .spec import RunSpec, check_values
+    from .check import check_values
+    from .spec import RunSpec
 
     vals = {_FIELD_NAMES.get(k, k): v for k, v in values.items()}
     if decay is None and vals.get("decay") is not None and not isinstance(vals["decay"], (str, bytes)) and \

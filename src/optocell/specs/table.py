@@ -444,7 +444,7 @@ OPTIONS = [
            "treat std/sem as absolute errors (default: relative weights, covariance scaled by reduced chi²)", FIT,
            "fit"),
     Option("select", "--select", "select", "bool", False, None,
-           "fit all 9 model × profile combinations and rank by AIC (batch: per cell and per condition)", FIT,
+           "fit every model × profile combination that can be fitted and rank by AIC (batch: per cell and per condition)", FIT,
            "fit"),
     Option("baseline_drift", "--baseline-drift", "baseline_drift", "str", "none", ("none", "linear"),
            "linear: a linear trend of U_s in time fitted jointly (with sigma_back), reported with its error",
