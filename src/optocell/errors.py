@@ -106,6 +106,25 @@ def describe_range(lo: float, hi: float, lo_open: bool = False, hi_open: bool = 
     return f"must lie in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}{u}"
 
 
+def canonical_choice(value, field: str, names, aliases=None) -> str:
+    """The canonical spelling of a name: ``value`` lower-cased, ``_`` and spaces as ``-``, through
+    ``aliases`` (``{alias: name}``), and checked to be one of ``names``.
+
+    >>> canonical_choice(" Backward_Euler ", "integrator", ("backward-euler", "exact"))
+    'backward-euler'
+    >>> canonical_choice("rk4", "integrator", ("backward-euler", "exact"))
+    Traceback (most recent call last):
+    ...
+    optocell.errors.InputError: integrator: must be one of backward-euler, exact, got 'rk4'
+    """
+    n = str(value).strip().lower().replace("_", "-").replace(" ", "-")
+    n = (aliases or {}).get(n, n)
+    names = tuple(names)
+    if n not in names:
+        raise InputError(f"{field}: must be one of {', '.join(map(str, names))}, got {value!r}")
+    return n
+
+
 def require_choice(value, field: str, choices) -> str:
     """Check that ``value`` is one of ``choices`` (strings) and return it."""
     if value not in tuple(choices):

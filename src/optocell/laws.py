@@ -56,7 +56,7 @@ from typing import Any, ClassVar, Optional
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, canonical_choice
 
 # --------------------------------------------------------------------------- names
 INTEGRATORS = ("backward-euler", "exact")
@@ -67,11 +67,7 @@ INTEGRATOR_ALIASES = {"be": "backward-euler", "euler": "backward-euler", "implic
 
 def canonical_integrator(name: str) -> str:
     """``backward-euler`` (the paper's method, default) or ``exact`` (aliases: be, exponential)."""
-    n = str(name).strip().lower().replace(" ", "-")
-    n = INTEGRATOR_ALIASES.get(n, n)
-    if n not in INTEGRATORS:
-        raise InputError(f"integrator: must be one of {', '.join(INTEGRATORS)}, got {name!r}")
-    return n
+    return canonical_choice(name, "integrator", INTEGRATORS, INTEGRATOR_ALIASES)
 
 
 @dataclass(frozen=True)
@@ -433,11 +429,7 @@ def canonical_law(name) -> str:
     """The canonical law name for ``name`` (a name, an alias of :data:`LAW_ALIASES` or a Law)."""
     if isinstance(name, Law):
         return name.name
-    n = str(name).strip().lower().replace("_", "-").replace(" ", "-")
-    n = LAW_ALIASES.get(n, n)
-    if n not in LAW_CLASSES:
-        raise InputError(f"model: must be one of {', '.join(LAWS)}, got {name!r}")
-    return n
+    return canonical_choice(name, "model", LAW_CLASSES, LAW_ALIASES)
 
 
 def get_law(name) -> Law:

@@ -56,16 +56,10 @@ class AdhesionResult:
 
 def parse_threshold(value) -> str | float:
     """``"otsu"``/``"li"``/``"triangle"`` or a finite number (given as str or number)."""
-    if isinstance(value, str):
-        v = value.strip().lower()
-        if v in THRESHOLD_METHODS:
-            return v
-        try:
-            value = float(v)
-        except ValueError:
-            raise InputError(f"threshold: {value!r} is not allowed; use otsu, li, triangle or a number") from None
+    if isinstance(value, str) and value.strip().lower() in THRESHOLD_METHODS:
+        return value.strip().lower()
     try:
-        x = float(value)
+        x = float(value.strip() if isinstance(value, str) else value)
     except (TypeError, ValueError):
         raise InputError(f"threshold: {value!r} is not allowed; use otsu, li, triangle or a number") from None
     if not np.isfinite(x):

@@ -86,6 +86,18 @@ def _print_tests(res, written, out) -> None:
         print(f"wrote {len(written)} file(s) to {out}: {', '.join(Path(w).name for w in written)}")
 
 
+def _write(args, command: str, files) -> list:
+    """Into ``--out`` as a whole (staged, then published): ``files(folder)`` draws and writes,
+    returning the paths it wrote; → their final paths (``[]`` without ``--out``)."""
+    if args.out is None:
+        return []
+    from ..io.atomic import staged_dir
+
+    with staged_dir(args.out, command) as tmp:
+        written = files(tmp)
+    return [args.out / Path(w).name for w in written]
+
+
 def _check_out(args):
     if args.out is not None and args.out.exists() and not args.out.is_dir():
         raise InputError(f"--out: {str(args.out)!r} exists and is not a folder")
@@ -116,19 +128,17 @@ def run_decay(args) -> int:
         outline = D.pattern_outline(args.pattern, args.area, args.center)
     res = D.analyze_decay(grid, outline, bin_um=args.bin, model_profile=args.model, max_distance_um=args.max_distance)
     out = res.to_dict()
-    written = []
-    if args.out is not None:
+
+    def files(tmp):
         from ..io.atomic import write_csv, write_json
         from ..plot.analysis import plot_decay, save
-        from ..io.atomic import staged_dir
 
-        with staged_dir(args.out, "analyze decay") as tmp:
-            ax = plot_decay(res)
-            written.append(write_csv(tmp / "decay_profile.csv", res.profile.as_columns()))
-            written.append(write_csv(tmp / "decay_measures.csv", D.measures_table([res], [Path(args.displacement).stem])))
-            written.append(write_json(tmp / "decay.json", out))
-            written.append(save(ax, tmp / "decay.png"))
-        written = [args.out / Path(w).name for w in written]
+        ax = plot_decay(res)
+        return [write_csv(tmp / "decay_profile.csv", res.profile.as_columns()),
+                write_csv(tmp / "decay_measures.csv", D.measures_table([res], [Path(args.displacement).stem])),
+                write_json(tmp / "decay.json", out), save(ax, tmp / "decay.png")]
+
+    written = _write(args, "analyze decay", files)
     _report(args, out, ["decay_length_um", "half_max_um", "model_lp_um", "decay_length_out_um", "max_displacement_um", "outline_area_um2"], written)
     return 0
 
@@ -146,21 +156,17 @@ def run_energy(args) -> int:
                         energy_unit=args.energy_unit, frame_interval_s=args.frame_interval, columns=args.columns)
     res = E.analyze_energy(E.read_energy_table(args.table, ropts), args.pa_time, metric=args.metric)
     out = res.to_dict()
-    written = []
-    if args.out is not None:
+
+    def files(tmp):
         from ..io.atomic import write_csv, write_json
         from ..plot.analysis import plot_energy_increase, plot_normalized_curves, save
-        from ..io.atomic import staged_dir
 
-        with staged_dir(args.out, "analyze energy") as tmp:
-            ax1 = plot_energy_increase(res)
-            ax2 = plot_normalized_curves(res)
-            written.append(write_csv(tmp / "energy_cells.csv", E.cells_columns(res)))
-            written.append(write_csv(tmp / "energy_curves.csv", E.curves_columns(res)))
-            written.append(write_json(tmp / "energy.json", out))
-            written.append(save(ax1, tmp / "energy_increase.png"))
-            written.append(save(ax2, tmp / "energy_curves.png"))
-        written = [args.out / Path(w).name for w in written]
+        ax1, ax2 = plot_energy_increase(res), plot_normalized_curves(res)
+        return [write_csv(tmp / "energy_cells.csv", E.cells_columns(res)),
+                write_csv(tmp / "energy_curves.csv", E.curves_columns(res)), write_json(tmp / "energy.json", out),
+                save(ax1, tmp / "energy_increase.png"), save(ax2, tmp / "energy_curves.png")]
+
+    written = _write(args, "analyze energy", files)
     if args.json:
         print_json(out)
         return 0
@@ -185,17 +191,15 @@ def run_actin(args) -> int:
         check_mask(mask, field="--mask", name=args.mask, shape=img.shape)
     res = analyze_actin(img, mask, sigma_px=args.sigma, weighting=args.weighting)
     out = res.to_dict()
-    written = []
-    if args.out is not None:
+
+    def files(tmp):
         from ..io.atomic import write_json
         from ..plot.analysis import plot_actin_overlay, save
-        from ..io.atomic import staged_dir
 
-        with staged_dir(args.out, "analyze actin") as tmp:
-            ax = plot_actin_overlay(img, res)
-            written.append(write_json(tmp / "actin.json", out))
-            written.append(save(ax, tmp / "actin_overlay.png"))
-        written = [args.out / Path(w).name for w in written]
+        ax = plot_actin_overlay(img, res)
+        return [write_json(tmp / "actin.json", out), save(ax, tmp / "actin_overlay.png")]
+
+    written = _write(args, "analyze actin", files)
     _report(args, out, ["order_parameter", "mean_angle_deg", "mean_coherence", "n_pixels", "sigma_px", "weighting"], written)
     return 0
 
@@ -218,17 +222,15 @@ def run_adhesion(args) -> int:
         log.warning("--pixel-size not given: assuming 1 µm per pixel (area_um2 is then in pixels)")
     res = analyze_adhesion(img, mask, px, threshold, background=args.background)
     out = res.to_dict()
-    written = []
-    if args.out is not None:
+
+    def files(tmp):
         from ..io.atomic import write_json
         from ..plot.analysis import plot_adhesion, save
-        from ..io.atomic import staged_dir
 
-        with staged_dir(args.out, "analyze adhesion") as tmp:
-            ax = plot_adhesion(img, mask, res)
-            written.append(write_json(tmp / "adhesion.json", out))
-            written.append(save(ax, tmp / "adhesion.png"))
-        written = [args.out / Path(w).name for w in written]
+        ax = plot_adhesion(img, mask, res)
+        return [write_json(tmp / "adhesion.json", out), save(ax, tmp / "adhesion.png")]
+
+    written = _write(args, "analyze adhesion", files)
     _report(args, out, ["integrated_signal", "area_um2", "area_fraction", "threshold", "threshold_method", "n_adhesions", "pixel_size_um"], written)
     return 0
 
@@ -248,18 +250,16 @@ def run_images(args) -> int:
             log.warning("--pixel-size not given: assuming 1 µm per pixel (area_um2 is then in pixels)")
     res = analyze_images(rows, args.kind, args.metric, pixel_size_um=px, sigma_px=args.sigma, weighting=args.weighting, threshold=args.threshold, background=args.background)
     out = res.to_dict()
-    written = []
-    if args.out is not None:
+
+    def files(tmp):
         from ..io.atomic import write_csv, write_json
         from ..plot.analysis import plot_image_set, save
-        from ..io.atomic import staged_dir
 
-        with staged_dir(args.out, "analyze images") as tmp:
-            ax = plot_image_set(res)
-            written.append(write_csv(tmp / f"{args.kind}_cells.csv", res.columns()))
-            written.append(write_json(tmp / f"{args.kind}_stats.json", out))
-            written.append(save(ax, tmp / f"{args.kind}_{res.metric}.png"))
-        written = [args.out / Path(w).name for w in written]
+        ax = plot_image_set(res)
+        return [write_csv(tmp / f"{args.kind}_cells.csv", res.columns()),
+                write_json(tmp / f"{args.kind}_stats.json", out), save(ax, tmp / f"{args.kind}_{res.metric}.png")]
+
+    written = _write(args, "analyze images", files)
     if args.json:
         print_json(out)
         return 0

@@ -21,16 +21,13 @@ import math
 from dataclasses import dataclass
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, canonical_choice
 
 DRIFT_MODELS = ("none", "linear")
 
 
 def check_drift(name) -> str:
-    key = "none" if name is None else str(name).strip().lower()
-    if key not in DRIFT_MODELS:
-        raise InputError(f"baseline_drift: {name!r}; choose none or linear")
-    return key
+    return "none" if name is None else canonical_choice(name, "baseline_drift", DRIFT_MODELS)
 
 
 @dataclass(frozen=True)
