@@ -93,7 +93,7 @@ def test_memory_limit_and_force(monkeypatch, caplog):
         mesh.build_mesh(patterns.disc(300.0), 2.0, lp_um=4.0)
     with allow_large(), caplog.at_level(logging.WARNING):
         m = mesh.build_mesh(patterns.disc(300.0), 2.0, lp_um=4.0)
-    assert m.n_triangles > 0 and "--force" in caplog.text
+    assert m.n_triangles > 0 and "`force`" in caplog.text
 
 
 def test_large_image_refused_before_reading(tmp_path, monkeypatch, capsys):

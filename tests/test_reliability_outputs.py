@@ -190,7 +190,7 @@ def test_target_name_taken_by_a_folder(tmp_path):
     # a file where the folder should be: refused before any work
     f = tmp_path / "file"
     f.write_text("x")
-    with pytest.raises(InputError, match=r"^--out: .* is not a folder"):
+    with pytest.raises(InputError, match=r"^out: .* is not a folder"):
         atomic.claim_output(f)
 
 

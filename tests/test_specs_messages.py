@@ -15,16 +15,20 @@ from optocell.specs import cli_message
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "optocell"
 _FLAG = re.compile(r"(?:^|[\s(/'\"])--[a-z]")
-#: library modules whose InputError texts still name a flag, with the reason (none may be added)
-_STILL_FLAGS = {
-    "io/atomic.py": "output-folder messages: `demo` and `pattern show` declare --out/--overwrite outside the table",
-}
+#: library modules whose InputError/log texts still name a flag, with the reason (none may be added)
+_STILL_FLAGS: dict = {}
+
+
+_LOG = ("debug", "info", "warning", "error", "exception", "critical")
 
 
 def _flag_texts(path: Path) -> list:
+    """The strings of ``InputError(...)`` and ``log.*(...)`` calls that name a flag."""
     out = []
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-        if isinstance(node, ast.Call) and getattr(node.func, "id", None) == "InputError":
+        f = node.func if isinstance(node, ast.Call) else None
+        is_log = isinstance(f, ast.Attribute) and getattr(f.value, "id", None) == "log" and f.attr in _LOG
+        if f is not None and (getattr(f, "id", None) == "InputError" or is_log):
             out += [n.value for a in node.args for n in ast.walk(a)
                     if isinstance(n, ast.Constant) and isinstance(n.value, str) and _FLAG.search(n.value)]
     return out
@@ -48,8 +52,9 @@ def test_field_and_references_become_flags():
     # the leading field as every row error shows it ("--mesh-size (mesh_size)"), advice as bare flags
     assert cli_message(msg, "static") == ("--mesh-size (mesh_size): a mesh of ~2e+07 triangles needs ~40 GB "
                                           "(estimate); use a larger --mesh-size, or pass --force")
-    # a sweep run table has no --mesh-size: there the field is also its key, written bare
-    assert cli_message("run 0 (a): use a larger `mesh_size`", "sweep") == "run 0 (a): use a larger mesh_size"
+    # a command without the option (sweep: a run table) still names the row's flag, as before
+    assert cli_message("run 0 (a): use a larger `mesh_size`", "sweep") == "run 0 (a): use a larger --mesh-size"
+    assert cli_message("x: see `no_such_field`", "static") == "x: see no_such_field"
     assert cli_message("columns: gives 3 name(s)", "fit") == "--columns: gives 3 name(s)"
     assert InputError("a\nb: c").field == ""
 
@@ -100,3 +105,23 @@ def test_engine_checks_name_fields():
         check_scheduler("somewhere")
     with pytest.raises(InputError, match=r"^workers: must be a whole number"):
         check_workers(0)
+
+
+def test_log_lines_name_fields_the_cli_shows_flags(monkeypatch, caplog):
+    import logging
+
+    from optocell import mesh, patterns
+    from optocell.resources import allow_large
+
+    monkeypatch.setenv("OPTOCELL_MEMORY_LIMIT_GB", "0.001")
+    with allow_large(), caplog.at_level(logging.WARNING):  # the library: the field
+        mesh.build_mesh(patterns.disc(300.0), 2.0, lp_um=4.0)
+    assert "going on (`force`)" in caplog.text
+    caplog.clear()
+    with caplog.at_level(logging.WARNING):  # the command line: the flag
+        assert main(["static", "--area", "300", "--mesh-size", "2", "--lp", "4", "--force", "--json"]) == 0
+    assert "going on (--force)" in caplog.text and "`" not in caplog.text
+    caplog.clear()
+    with allow_large(), caplog.at_level(logging.WARNING):  # after the command: the field again
+        mesh.build_mesh(patterns.disc(301.0), 2.0, lp_um=4.0)
+    assert "going on (`force`)" in caplog.text

@@ -264,7 +264,7 @@ def warn_coarse(h_um: float, lp_um: float, grading: float) -> None:
     err = expected_boundary_error(h_um, lp_um)
     if err > 1.05e-3:  # the 1e-3 of the analytic-disc check (h/l_p > 1)
         log.warning("mesh_size: %.3g µm is coarse against l_p = %.3g µm (h/l_p = %.3g): expected strain-energy "
-                    "error ~%.1e (disc, measured); omit --mesh-size for a mesh that resolves l_p",
+                    "error ~%.1e (disc, measured); omit `mesh_size` for a mesh that resolves l_p",
                     h_um, lp_um, h_um / lp_um, err)
 
 

@@ -80,7 +80,7 @@ def check_memory(estimate_bytes: float, field: str, what: str, advice: str) -> N
         return
     msg = f"{field}: {what} needs ~{_gb(estimate_bytes)} of memory (estimate), more than the {_gb(limit)} this machine allows"
     if _FORCE.get():
-        log.warning("%s; going on (--force)", msg)
+        log.warning("%s; going on (`force`)", msg)
         return
     raise InputError(f"{msg}; {advice}, or pass `force`")
 
@@ -107,7 +107,7 @@ def check_time_steps(n_steps: int, n_dofs: int, field: str = "backend") -> None:
     msg = (f"{field}: full FE time stepping of {n_steps:.3g} steps × {n_dofs} DOFs would take ~{t:.3g} s "
            f"(estimate), more than the {MAX_ESTIMATED_S:g} s bound")
     if _FORCE.get():
-        log.warning("%s; going on (--force)", msg)
+        log.warning("%s; going on (`force`)", msg)
         return
     raise InputError(f"{msg}; use `backend` auto (reduced model), a larger `dt`, a shorter run-in or a coarser "
                      "mesh, or pass `force`")

@@ -122,6 +122,9 @@ def _main(argv: list, command) -> int:
 
         warnings.filterwarnings("ignore", message=r"(overflow|invalid value|divide by zero|underflow) encountered",
                                 category=RuntimeWarning)
+    from .options import log_fields_as_flags, table_command
+
+    log_fields_as_flags(table_command(args))  # library log lines name fields, the CLI shows flags
     try:
         from ..resources import allow_large
         from ..specs.conflicts import check_conflicts
@@ -132,8 +135,6 @@ def _main(argv: list, command) -> int:
             return int(args.func(args) or 0)
     except InputError as exc:
         from ..specs.spec import cli_message
-
-        from .options import table_command
 
         for line in cli_message(str(exc), table_command(args)).splitlines():
             print(f"optocell {args.command}: error: {line}", file=sys.stderr)
@@ -160,6 +161,7 @@ def _main(argv: list, command) -> int:
         from ..io.atomic import release_all_outputs
 
         release_all_outputs()
+        log_fields_as_flags(None)
 
 
 def _claim_out(args) -> None:
@@ -168,7 +170,7 @@ def _claim_out(args) -> None:
         return
     from ..io.atomic import claim_output
 
-    claim_output(args.out, command=args.command, overwrite=bool(getattr(args, "overwrite", False)))
+    claim_output(args.out, command=args.command, overwrite=bool(getattr(args, "overwrite", False)), field="--out")
 
 
 if __name__ == "__main__":  # pragma: no cover

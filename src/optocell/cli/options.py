@@ -8,6 +8,7 @@ a :class:`~optocell.specs.RunSpec` (values converted and checked by their rows).
 from __future__ import annotations
 
 import argparse
+import logging
 from typing import Optional
 
 from ..specs import table as T
@@ -51,6 +52,31 @@ def add_command(sub, name: str, run, help: str, subject: Optional[tuple] = None,
     add_options(p, table or name)
     p.set_defaults(func=run, table_command=table or name)
     return p
+
+
+class _FieldsAsFlags(logging.Filter):
+    """Shows the fields a library log line names in backticks as the command's flags."""
+
+    command: Optional[str] = None
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        msg = record.getMessage()
+        if "`" in msg and self.command:
+            from ..specs.spec import cli_fields
+
+            record.msg, record.args = cli_fields(msg, self.command), None
+        return True
+
+
+_LOG_FILTER = _FieldsAsFlags()
+
+
+def log_fields_as_flags(command: Optional[str]) -> None:
+    """Library log lines name fields (```force```); on the command line they name its flags."""
+    _LOG_FILTER.command = command
+    for h in logging.getLogger().handlers:
+        if _LOG_FILTER not in h.filters:
+            h.addFilter(_LOG_FILTER)
 
 
 def table_command(args) -> Optional[str]:

@@ -217,7 +217,7 @@ def _acquire(out: Path, field: str) -> None:
     raise InputError(f"{field}: could not lock {out}")  # pragma: no cover
 
 
-def release_output(out, field: str = "--out") -> None:
+def release_output(out, field: str = "out") -> None:
     """Release one claim of ``out`` (the lock goes when the last claim is released)."""
     out = _resolve(out, field)
     held = _LOCKS.get(out)
@@ -318,7 +318,7 @@ def unknown_files(folder: Path, manifest: Optional[dict]) -> list:
     return [f for f in files if f not in known and not any(fnmatch.fnmatchcase(f, g) for g in globs)]
 
 
-def claim_output(out, command: str = "optocell", overwrite: bool = False, field: str = "--out") -> Path:
+def claim_output(out, command: str = "optocell", overwrite: bool = False, field: str = "out") -> Path:
     """Check and lock the output folder ``out`` for this run; return its absolute path.
 
     Raises :class:`InputError` (naming ``field``) if ``out`` is empty, a file, cannot be
@@ -338,11 +338,11 @@ def claim_output(out, command: str = "optocell", overwrite: bool = False, field:
         if foreign and not overwrite:
             if read_manifest(path) is None:
                 raise InputError(f"{field}: {path} is not empty and was not written by optocell (no {MANIFEST}); "
-                                 "choose a new or empty folder, or pass --overwrite (its files are kept)")
+                                 "choose a new or empty folder, or pass `overwrite` (its files are kept)")
             raise InputError(f"{field}: {path} holds {foreign[0]!r}, which optocell did not write; move it away, "
-                             "choose another folder, or pass --overwrite (such files are kept)")
+                             "choose another folder, or pass `overwrite` (such files are kept)")
         if foreign:
-            log.warning("--overwrite: keeping %d file(s) in %s that optocell did not write (e.g. %s)",
+            log.warning("`overwrite`: keeping %d file(s) in %s that optocell did not write (e.g. %s)",
                         len(foreign), path, foreign[0])
     except BaseException:
         release_output(path, field)
@@ -433,7 +433,7 @@ def _publish_in_place(stage: Path, out: Path, old_manifest: Optional[dict]) -> N
 
 @contextlib.contextmanager
 def staged_dir(out: str | os.PathLike, command: str = "optocell", overwrite: bool = False,
-               managed_globs: Iterable[str] = (), field: str = "--out") -> Iterator[Path]:
+               managed_globs: Iterable[str] = (), field: str = "out") -> Iterator[Path]:
     """Collect a command's output files in a staging folder; publish them as ``out`` at the end.
 
     ``out`` is claimed first (see :func:`claim_output`). Only when the block finishes without
@@ -470,7 +470,7 @@ class ResumableDir:
 
 @contextlib.contextmanager
 def resumable_dir(out, command: str, managed_globs: Iterable[str] = (), overwrite: bool = False,
-                  field: str = "--out") -> Iterator[ResumableDir]:
+                  field: str = "out") -> Iterator[ResumableDir]:
     """An output folder that a run fills as it goes (``batch``: one JSON per finished cell, so
     that a killed run resumes), claimed and locked for the run.
 

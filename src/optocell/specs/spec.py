@@ -265,8 +265,17 @@ def cli_message(message: str, command: str) -> str:
         field, sep, rest = line.partition(": ")
         o = T.lookup(field, command) if sep and not field.startswith("-") else None
         line = f"{o.label}: {rest}" if o is not None else line
-        lines.append(_REF.sub(lambda m: _flag(m.group(1), command), line))
+        lines.append(cli_fields(line, command))
     return "\n".join(lines)
+
+
+def cli_fields(text: str, command: str) -> str:
+    """The fields ``text`` names in backticks as the flags of ``command`` (log lines, advice).
+
+    >>> cli_fields("mesh is large; going on (`force`)", "static")
+    'mesh is large; going on (--force)'
+    """
+    return _REF.sub(lambda m: _flag(m.group(1), command), text) if "`" in text else text
 
 
 #: a field named inside a message: ```force```, ```mesh_size``` (see :mod:`optocell.errors`)
@@ -274,7 +283,7 @@ _REF = re.compile(r"`([A-Za-z][A-Za-z0-9_]*)`")
 
 
 def _flag(name: str, command: str) -> str:
-    """The flag of field ``name`` in ``command``; the bare name where the command has no such
-    option (a sweep run table, say, where the field is also the key)."""
-    o = T.lookup(name, command)
+    """The flag of field ``name`` (in ``command``, else the row's flag; a name that is no row
+    stays as it is)."""
+    o = T.lookup(name, command) or T.lookup(name)
     return o.flag if o is not None else name
