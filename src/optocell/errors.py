@@ -4,6 +4,12 @@ Everything the user can get wrong (a parameter out of range, a bad file, an unkn
 raises :class:`InputError` with a one-line message that names the offending field and the
 allowed range. The CLI catches it, prints the line and exits with status 1. Every other
 exception is a bug and keeps its traceback.
+
+Messages name spec fields, never command-line flags: ``"frame_interval: must be ..."``, and a
+field named inside the text (advice) is written in backticks: ``"...; use a larger `mesh_size`,
+or pass `force`"``. The command line shows each as its flag (``--frame-interval: ...``,
+``--mesh-size``, ``--force``: :func:`optocell.specs.cli_message`); a library user reads the
+field names of the specs and of the keyword arguments.
 """
 
 from __future__ import annotations
@@ -20,9 +26,15 @@ class InputError(ValueError):
     >>> try:
     ...     Cell(E_c=-1.0)
     ... except InputError as exc:
-    ...     print(exc)
-    E_c: must be a finite number > 0 kPa, got -1.0
+    ...     print(exc, "|", exc.field)
+    E_c: must be a finite number > 0 kPa, got -1.0 | E_c
     """
+
+    @property
+    def field(self) -> str:
+        """The field the (first) line names: its text before ``": "``, or ``""``."""
+        head, sep, _ = str(self).partition(": ")
+        return head if sep and "\n" not in head else ""
 
 
 def require(cond: bool, field: str, message: str) -> None:
@@ -92,6 +104,25 @@ def describe_range(lo: float, hi: float, lo_open: bool = False, hi_open: bool = 
     if math.isinf(lo):
         return f"must be a finite number {'<' if hi_open else '≤'} {hi:g}{u}"
     return f"must lie in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}{u}"
+
+
+def canonical_choice(value, field: str, names, aliases=None) -> str:
+    """The canonical spelling of a name: ``value`` lower-cased, ``_`` and spaces as ``-``, through
+    ``aliases`` (``{alias: name}``), and checked to be one of ``names``.
+
+    >>> canonical_choice(" Backward_Euler ", "integrator", ("backward-euler", "exact"))
+    'backward-euler'
+    >>> canonical_choice("rk4", "integrator", ("backward-euler", "exact"))
+    Traceback (most recent call last):
+    ...
+    optocell.errors.InputError: integrator: must be one of backward-euler, exact, got 'rk4'
+    """
+    n = str(value).strip().lower().replace("_", "-").replace(" ", "-")
+    n = (aliases or {}).get(n, n)
+    names = tuple(names)
+    if n not in names:
+        raise InputError(f"{field}: must be one of {', '.join(map(str, names))}, got {value!r}")
+    return n
 
 
 def require_choice(value, field: str, choices) -> str:

@@ -56,7 +56,7 @@ from typing import Any, ClassVar, Optional
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, canonical_choice
 
 # --------------------------------------------------------------------------- names
 INTEGRATORS = ("backward-euler", "exact")
@@ -67,11 +67,7 @@ INTEGRATOR_ALIASES = {"be": "backward-euler", "euler": "backward-euler", "implic
 
 def canonical_integrator(name: str) -> str:
     """``backward-euler`` (the paper's method, default) or ``exact`` (aliases: be, exponential)."""
-    n = str(name).strip().lower().replace(" ", "-")
-    n = INTEGRATOR_ALIASES.get(n, n)
-    if n not in INTEGRATORS:
-        raise InputError(f"integrator: must be one of {', '.join(INTEGRATORS)}, got {name!r}")
-    return n
+    return canonical_choice(name, "integrator", INTEGRATORS, INTEGRATOR_ALIASES)
 
 
 @dataclass(frozen=True)
@@ -217,6 +213,9 @@ class Law:
     name: ClassVar[str] = ""
     fluid: ClassVar[bool] = False  # no steady state: start at rest with a run-in
     history: ClassVar[bool] = False  # carries the Maxwell history field w
+    #: why a measured strain-energy curve cannot be fitted with this law ("": it can; the fit's
+    #: list of laws, ``optocell.fit.photoactivation.FIT_LAWS``, follows from it)
+    fit_excluded: ClassVar[str] = ""
 
     def __repr__(self) -> str:
         return f"<law {self.name}>"
@@ -340,6 +339,8 @@ class KelvinVoigt(Law):
 class Viscous(Law):
     name = "viscous"
     fluid = True
+    fit_excluded = ("a purely viscous layer has no steady state, it keeps contracting under the constant "
+                    "background stress, so it cannot hold the steady baseline energy (Section 7)")
 
     def step_matrix(self, K, A, M_Y, tau, dt):
         return (tau * K + dt * M_Y).tocsr(), f"viscous dt={dt!r}"
@@ -428,11 +429,7 @@ def canonical_law(name) -> str:
     """The canonical law name for ``name`` (a name, an alias of :data:`LAW_ALIASES` or a Law)."""
     if isinstance(name, Law):
         return name.name
-    n = str(name).strip().lower().replace("_", "-").replace(" ", "-")
-    n = LAW_ALIASES.get(n, n)
-    if n not in LAW_CLASSES:
-        raise InputError(f"model: must be one of {', '.join(LAWS)}, got {name!r}")
-    return n
+    return canonical_choice(name, "model", LAW_CLASSES, LAW_ALIASES)
 
 
 def get_law(name) -> Law:
@@ -459,7 +456,7 @@ def run_in_steps(law, run_in_s: Optional[float], tau_c: float, dt: float) -> int
     if n > MAX_RUN_IN_STEPS:  # bounded: a run-in that cannot finish is refused, naming the bound
         what = "the default run-in 3 τ_c" if run_in_s is None else "the run-in"
         raise InputError(f"run_in: {what} = {r:.3g} s is {n:.3g} steps of dt = {dt:g} s, more than the "
-                         f"{MAX_RUN_IN_STEPS:.0e} allowed; give a shorter --run-in [s] or a larger --dt")
+                         f"{MAX_RUN_IN_STEPS:.0e} allowed; give a shorter `run_in` [s] or a larger `dt`")
     return int(math.ceil(n - 1e-9))
 
 

@@ -41,14 +41,16 @@ class _Parser(argparse.ArgumentParser):
         self.exit(1, f"optocell: error: {message}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The ``optocell`` parser; with ``only`` (a subcommand name) just that subcommand is
+    registered (a command run imports one subcommand module, not all eleven)."""
     from .. import __version__
 
     parser = _Parser(prog="optocell", description="Active contractile layer on an elastic foundation (Andersen et al. 2023).")
     parser.add_argument("--version", action="version", version=f"optocell {__version__}")
     parser.add_argument("-v", "--verbose", action="count", default=0, help="log more (-v info, -vv debug)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for name in SUBCOMMANDS:
+    for name in [only] if only in SUBCOMMANDS else SUBCOMMANDS:
         try:
             mod = importlib.import_module(f".{name}", __name__)
         except ModuleNotFoundError as exc:  # a subcommand module not present in this build
@@ -59,8 +61,56 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _subcommand_of(argv) -> str | None:
+    """The first word of ``argv`` that is not an option (the subcommand, if the line has one)."""
+    return next((a for a in argv if not a.startswith("-")), None)
+
+
 def main(argv=None) -> int:
-    parser = build_parser()
+    """Run one command line (``sys.argv[1:]`` when ``argv`` is None); returns the exit status.
+
+    Only a real command line (``argv`` None: the ``optocell`` script, ``python -m optocell``)
+    may draw its figures in a forked process (:mod:`.figures`); calls with an explicit
+    ``argv`` (scripts, tests) draw in-process.
+    """
+    from . import figures
+
+    real = argv is None
+    argv = sys.argv[1:] if real else list(argv)
+    figures.allow_fork(real)
+    command = _subcommand_of(argv)
+    if real:
+        figures.prestart(argv, command)
+    code = _main(argv, command)
+    if real and command in QUICK_EXIT:
+        _quick_exit(code)
+    return code
+
+
+#: commands whose command line ends with os._exit once everything is written and flushed
+QUICK_EXIT = ("analytic", "static", "simulate", "fit", "pattern", "config")
+
+
+def _quick_exit(code: int) -> None:
+    """End the process now: flush stdout, stderr and the log handlers, then ``os._exit``.
+
+    Python's teardown of a process that imported scipy and matplotlib (~1000 modules freed one
+    by one) takes 0.05-0.2 s on this project's 2-core machine and does nothing a finished
+    command needs: every output file is already closed and renamed into place, the output
+    lock released, the figure process reaped. Only the commands above do this; batch, sweep,
+    demo and analyze (thread pools, Dask clusters, temporary folders) exit normally.
+    """
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    logging.shutdown()
+    os._exit(code)
+
+
+def _main(argv: list, command) -> int:
+    parser = build_parser(only=command)
     args = parser.parse_args(argv)
     level = logging.WARNING - 10 * min(args.verbose, 2)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
@@ -72,6 +122,9 @@ def main(argv=None) -> int:
 
         warnings.filterwarnings("ignore", message=r"(overflow|invalid value|divide by zero|underflow) encountered",
                                 category=RuntimeWarning)
+    from .options import log_fields_as_flags, table_command
+
+    log_fields_as_flags(table_command(args))  # library log lines name fields, the CLI shows flags
     try:
         from ..resources import allow_large
         from ..specs.conflicts import check_conflicts
@@ -83,7 +136,7 @@ def main(argv=None) -> int:
     except InputError as exc:
         from ..specs.spec import cli_message
 
-        for line in cli_message(str(exc), args.command).splitlines():
+        for line in cli_message(str(exc), table_command(args)).splitlines():
             print(f"optocell {args.command}: error: {line}", file=sys.stderr)
         return 1
     except BrokenPipeError:  # e.g. `optocell ... --json | head`
@@ -108,6 +161,7 @@ def main(argv=None) -> int:
         from ..io.atomic import release_all_outputs
 
         release_all_outputs()
+        log_fields_as_flags(None)
 
 
 def _claim_out(args) -> None:
@@ -116,7 +170,7 @@ def _claim_out(args) -> None:
         return
     from ..io.atomic import claim_output
 
-    claim_output(args.out, command=args.command, overwrite=bool(getattr(args, "overwrite", False)))
+    claim_output(args.out, command=args.command, overwrite=bool(getattr(args, "overwrite", False)), field="--out")
 
 
 if __name__ == "__main__":  # pragma: no cover

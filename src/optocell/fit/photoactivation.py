@@ -54,19 +54,18 @@ import numpy as np
 
 from ..activation import NoActivation, PROFILE_NAMES, PulseTrain, Rectangular, make_profile, param_names  # noqa: F401
 from ..errors import InputError
+from ..laws import LAW_CLASSES
 from . import stats
 
 log = logging.getLogger(__name__)
 
 TraceFn = Callable[[str, np.ndarray, float, np.ndarray], np.ndarray]
 
-#: the constitutive laws a curve can be fitted with (Section 2)
-FIT_LAWS = ("elastic", "kelvin-voigt", "maxwell")
+#: the constitutive laws a curve can be fitted with (Section 2), in name order: every law of
+#: :data:`optocell.laws.LAW_CLASSES` whose ``fit_excluded`` is empty
+FIT_LAWS = tuple(sorted(n for n, c in LAW_CLASSES.items() if not c.fit_excluded))
 #: laws excluded from fitting, with the reason
-EXCLUDED_LAWS = {
-    "viscous": "excluded: a purely viscous layer has no steady state, it keeps contracting under the constant "
-               "background stress, so it cannot hold the steady baseline energy (Section 7)",
-}
+EXCLUDED_LAWS = {n: f"excluded: {c.fit_excluded}" for n, c in LAW_CLASSES.items() if c.fit_excluded}
 #: keys of the command-line/JSON contract, in order
 CONTRACT_KEYS = ("sigma_back_kPa", "sigma0_kPa", "sigma_max_kPa", "t_act_s", "t_rel_s", "tau_act_s", "tau_rel_s")
 
@@ -121,26 +120,20 @@ def system_trace(system) -> TraceFn:
 
 def build_trace(pattern="disc", area_um2: float = 1000.0, lp_um: float = 3.75, motor="default",
                 mesh_size_um: Optional[float] = None, model=None, pa_region=None, mesh_grading=None,
-                pattern_options=None, pa_motor=None) -> TraceFn:
+                pa_motor=None) -> TraceFn:
     """Build (once; cached by :func:`optocell.system.build_system`) the system of a pattern and
     return its energy trace function. ``pattern``: a name or a built
     :class:`~optocell.patterns.Pattern`; ``motor``: a spec or a built
     :class:`~optocell.motor.MotorField`; ``pa_region``: a region object (see
-    ``optocell.io.build.build_pa_region``) for local PA; ``pattern_options``: further pattern
-    options ``((name, value), ...)`` as in the option table (size, arm_width, pattern_file, ...);
+    ``optocell.specs.build.build_pa_region``) for local PA (a pattern with further options, a
+    pattern file or an image: build it first, e.g. with ``optocell.specs.build.build_pattern``);
     ``pa_motor``: orientation of the PA stress (default: ``motor``'s)."""
     from ..motor import MotorField, motor_field
     from ..params import Model
     from ..patterns import make_pattern
     from ..system import build_system
 
-    if isinstance(pattern, str) and pattern_options:  # size, arm width, a pattern file, ...
-        from ..specs.build import build_pattern
-
-        opts = {k: val for k, val in dict(pattern_options).items() if not k.endswith("_sha256")}
-        pat = build_pattern({"pattern": pattern, "area": area_um2, **opts})
-    else:
-        pat = make_pattern(pattern, area_um2) if isinstance(pattern, str) else pattern
+    pat = make_pattern(pattern, area_um2) if isinstance(pattern, str) else pattern
     mdl = Model(lp=lp_um) if model is None else model.with_lp(lp_um)
     mot = motor if isinstance(motor, MotorField) else motor_field(motor, pat)
     kw = {"pa_region": pa_region} if pa_region is not None else {}
@@ -708,7 +701,7 @@ def fit_photoactivation(curve, forward: Forward, profile: str = "double-sigmoid"
     if baseline is None:
         baseline = fit_baseline(curve, forward, drift=drift)
     elif linear and baseline.drift is None:
-        raise InputError("baseline-drift: the given baseline was fitted without drift")
+        raise InputError("baseline_drift: the given baseline was fitted without drift")
     pa = float(curve.pa_time_s)
     offsets = None if onsets is None else [o - pa for o in onsets]
     window = offsets[1] if offsets else None
@@ -760,16 +753,16 @@ def _check_onsets(pulse_onsets_s, curve) -> Optional[list]:
     try:
         onsets = sorted(float(o) for o in pulse_onsets_s)
     except (TypeError, ValueError):
-        raise InputError(f"pulse-onsets: expected numbers [s], got {pulse_onsets_s!r}") from None
+        raise InputError(f"pulse_onsets: expected numbers [s], got {pulse_onsets_s!r}") from None
     if not onsets or not all(math.isfinite(o) for o in onsets):
-        raise InputError("pulse-onsets: give at least one finite onset time [s]")
+        raise InputError("pulse_onsets: give at least one finite onset time [s]")
     if len(set(onsets)) < len(onsets):
-        raise InputError("pulse-onsets: onset times must differ")
+        raise InputError("pulse_onsets: onset times must differ")
     if abs(onsets[0] - curve.pa_time_s) > 1e-9 * max(1.0, abs(onsets[0])):
-        raise InputError(f"pulse-onsets: the first onset ({onsets[0]:g} s) must be the PA onset of the curve "
-                         f"({curve.pa_time_s:g} s); give --pa-time {onsets[0]:g} or leave --pa-time out")
+        raise InputError(f"pulse_onsets: the first onset ({onsets[0]:g} s) must be the PA onset of the curve "
+                         f"({curve.pa_time_s:g} s); give `pa_time` {onsets[0]:g} or leave `pa_time` out")
     if onsets[-1] >= float(curve.time_s[-1]):
-        raise InputError(f"pulse-onsets: the last onset ({onsets[-1]:g} s) is after the data end ({curve.time_s[-1]:g} s)")
+        raise InputError(f"pulse_onsets: the last onset ({onsets[-1]:g} s) is after the data end ({curve.time_s[-1]:g} s)")
     return onsets
 
 

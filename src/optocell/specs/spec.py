@@ -16,10 +16,12 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import re
 from typing import Any, ClassVar, Mapping, Optional
 
-from ..errors import InputError, InputErrors
+from ..errors import InputError
 from . import table as T
+from .check import check_values, raise_all, relabel  # noqa: F401 (their home was here)
 
 #: spec kinds in the order of :class:`RunSpec`
 KINDS = ("geometry", "model", "protocol", "fit", "output", "engine")
@@ -150,17 +152,7 @@ class RunSpec:
         Flag values are converted by argparse and range-checked here; ``args.config`` (a TOML
         file, static/simulate) supplies the config layer.
         """
-        given = {}
-        errors = []
-        for o in T.options_for(command):
-            v = getattr(args, o.name, None)
-            if v is None:
-                continue
-            try:
-                given[o.name] = o.check(v, text=True)
-            except InputError as exc:
-                errors.append(exc)
-        raise_all(errors)
+        given = given_values(args, command)
         config = {}
         path = getattr(args, "config", None)
         if path and command in ("static", "simulate"):
@@ -238,64 +230,60 @@ def preset_values(name: str, command: str, pattern: Optional[str] = None) -> dic
     return out
 
 
-def check_values(values: Mapping, command: str, where: str = "", noun: str = "option",
-                 exclude: tuple = ()) -> dict:
-    """Check ``{name or key: value}`` against the rows of ``command`` → ``{name: value}``.
-
-    ``exclude``: names not allowed here. Unknown names and bad values raise one :class:`~optocell.errors.InputError` per problem
-    (all at once: :class:`~optocell.errors.InputErrors`), named ``where + key``.
-
-    Examples
-    --------
-    >>> check_values({"area_um2": 500, "lp": "series"}, "simulate")
-    {'area': 500.0, 'lp': 'series'}
-    """
-    out, errors = {}, []
-    for k, v in values.items():
-        o = T.lookup(k, command) if (k in T.BY_NAME or k in T.BY_KEY) else None
-        if o is None or o.name in exclude:
-            known = ", ".join(o.key for o in T.options_for(command) if o.name not in exclude)
-            errors.append(InputError(f"{where}{k}: unknown {noun} {k!r} (known: {known})"))
-            continue
-        if o.name in out:
-            errors.append(InputError(f"{where}{k}: given twice (also as {o.name})"))
+def given_values(args, command: str) -> dict:
+    """``{name: value}`` of the options of ``command`` given on the command line (``args``: an
+    argparse namespace), each converted and checked by its row; every bad value at once."""
+    given, errors = {}, []
+    for o in T.options_for(command):
+        v = getattr(args, o.name, None)
+        if v is None:
             continue
         try:
-            out[o.name] = o.check(v)
+            given[o.name] = o.check(v, text=True)
         except InputError as exc:
-            errors.append(InputError(relabel(str(exc), f"{where}{k}")) if where or k != o.name else exc)
+            errors.append(exc)
     raise_all(errors)
-    return out
-
-
-def relabel(message: str, label: str) -> str:
-    """Replace the leading ``field:`` of an error message by ``label:``."""
-    _, sep, rest = message.partition(": ")
-    return f"{label}: {rest}" if sep else f"{label}: {message}"
-
-
-def raise_all(errors: list) -> None:
-    """Raise nothing, the one error, or :class:`InputErrors` holding all of them."""
-    if len(errors) == 1:
-        raise errors[0]
-    if errors:
-        raise InputErrors(errors)
+    return given
 
 
 def cli_message(message: str, command: str) -> str:
     """A library/spec error line with its field as the command-line flag of ``command``.
 
     ``"area: must be ..."`` → ``"--area: must be ..."``; ``"nu_c: ..."`` → ``"--nu-c (nu_c): ..."``.
-    Lines whose field is not an option of ``command`` are returned unchanged.
+    Lines whose field is not an option of ``command`` are returned unchanged. Fields named
+    inside the text in backticks (advice such as ``pass `force` ``) become flags too.
 
     Examples
     --------
     >>> cli_message("nu_c: Poisson ratio must lie in (-1, 0.5], got 0.7", "static")
     '--nu-c (nu_c): Poisson ratio must lie in (-1, 0.5], got 0.7'
+    >>> cli_message("backend: full FE time stepping would take ~900 s; use `backend` auto or pass `force`", "simulate")
+    '--backend: full FE time stepping would take ~900 s; use --backend auto or pass --force'
     """
     lines = []
     for line in message.splitlines() or [message]:
         field, sep, rest = line.partition(": ")
         o = T.lookup(field, command) if sep and not field.startswith("-") else None
-        lines.append(f"{o.label}: {rest}" if o is not None else line)
+        line = f"{o.label}: {rest}" if o is not None else line
+        lines.append(cli_fields(line, command))
     return "\n".join(lines)
+
+
+def cli_fields(text: str, command: str) -> str:
+    """The fields ``text`` names in backticks as the flags of ``command`` (log lines, advice).
+
+    >>> cli_fields("mesh is large; going on (`force`)", "static")
+    'mesh is large; going on (--force)'
+    """
+    return _REF.sub(lambda m: _flag(m.group(1), command), text) if "`" in text else text
+
+
+#: a field named inside a message: ```force```, ```mesh_size``` (see :mod:`optocell.errors`)
+_REF = re.compile(r"`([A-Za-z][A-Za-z0-9_]*)`")
+
+
+def _flag(name: str, command: str) -> str:
+    """The flag of field ``name`` (in ``command``, else the row's flag; a name that is no row
+    stays as it is)."""
+    o = T.lookup(name, command) or T.lookup(name)
+    return o.flag if o is not None else name
