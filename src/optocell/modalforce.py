@@ -56,11 +56,15 @@ import numpy as np
 EPS = np.finfo(float).eps
 CORE_CAPS = (0.1, 0.01)  # steps with max_j |δ_j| above the cap are summed exactly; tried in order
 THETA_FACTORS = (10.0, 0.1, 1e-3)  # monomial thresholds θ / rtol tried on the sample
-SAMPLE_STRIDE = 16
+SAMPLE_STRIDE = 32
 MAX_DEGREE = 24
 MAX_MONOMIALS = 200
 POINT_BLOCK = 1536  # points per block of the moment sums (arrays stay in cache)
-BAD_COST = 0.1  # exactly summed points + steps may cost at most this fraction of the exact sum
+# cost model of the planner, in units of one (point, step) of the exact sum with r + 5 flops:
+# one (point, monomial) of the series costs ~25 (measured: 4 ms for 9678 points × 47 against
+# 55 ms for 1000 steps × 9678 points × 16, listing protocol, one BLAS thread)
+SERIES_COST = 25.0
+MAX_COST = 0.6  # accept a plan estimated at most at this fraction of the exact sum
 
 
 def exact_sum(a: np.ndarray, B: np.ndarray, w: np.ndarray, chunk: int = 64) -> np.ndarray:
@@ -278,11 +282,15 @@ def _tails(st, excess, ok, Bm, Gm):
     return np.where(ok, np.maximum(excess - kept, 0.0), np.inf)
 
 
-def _plan(Ws, bq, w, rtol):
-    """Choose the monomial set on a sample of the points (every SAMPLE_STRIDE-th): the smallest
-    threshold θ = f · rtol (f in THETA_FACTORS) whose sample needs few exactly summed points.
-    None if none does, so that a hopeless attempt costs a sample, not a pass over all points.
-    The choice is a heuristic; the full pass then computes the rigorous bound."""
+def _plan(Ws, bq, w, rtol, n_steps):
+    """Choose the monomial set on a sample of the points (every SAMPLE_STRIDE-th).
+
+    For each threshold θ = f · rtol (f in THETA_FACTORS) the sample tells how many points would
+    have to be summed exactly; the estimated cost (series + those points at every step, relative
+    to the exact sum, see SERIES_COST) decides. Returns (structure, cutoff on W_q · tail_q for
+    the points of the series) or None if no θ beats MAX_COST, so that a hopeless attempt costs a
+    sample, not a pass. A heuristic: the full pass computes the rigorous bound.
+    """
     pts = np.arange(0, w.size, SAMPLE_STRIDE)
     nx, b, g, zero = _point_forms(Ws, bq, pts)
     excess, ok, _ = _majorant_excess(b, g, zero)
@@ -291,16 +299,22 @@ def _plan(Ws, bq, w, rtol):
     if not np.any(Wok > 0):
         return None
     scale = np.minimum((np.abs(b) @ Wok + np.abs(g) @ Wok) / Wok.sum(), 0.5)
+    per_point_exact = n_steps * (Ws.shape[0] + 5)
+    best = (MAX_COST, None)
     for f in THETA_FACTORS:
         S = monomial_set(scale, f * rtol)
         if S is None:
-            return None
+            break
         st = structure(S)
         tail = _tails(st, excess, ok, monomials(b, st), monomials(g, st, "gamma"))
         good, _ = _select_good(W, tail, 0.125 * rtol * float(Wok.sum()))
-        if np.count_nonzero(~good) <= 0.5 * BAD_COST * pts.size:
-            return st
-    return None
+        frac_bad = np.count_nonzero(~good) / pts.size
+        cost = SERIES_COST * (len(S) + 2 * b.shape[0]) / per_point_exact + frac_bad
+        if cost < best[0]:  # cutoff: the largest W·tail the sample kept (none dropped: no cutoff)
+            best = (cost, (st, float(np.max(W[good] * tail[good])) if frac_bad else np.inf))
+        if frac_bad == 0:  # richer sets only cost more
+            break
+    return best[1]
 
 
 def _point_tails(Ws, bq, w, st):
@@ -312,22 +326,30 @@ def _point_tails(Ws, bq, w, st):
     return W, tail
 
 
-def _sums(Ws, bq, w, st, pts_list, sign=1.0):
-    """Σ over the points of W g^γ b^β (matrix over the γ of st and S), Σ W, the majorant excess
-    minus the kept majorant Σ W (h̄ - kept), Σ W h̄, and whether every point was valid."""
+def _sums(Ws, bq, w, st, pts_list, cutoff=np.inf):
+    """Moments over the good points of the blocks ``pts_list``: valid, with W_q · tail_q ≤ cutoff.
+
+    Returns M (Σ W g^γ b^β over the γ of st and all β of S), Σ W over the valid points, the bound
+    T = Σ W tail and Σ W h̄ over the good points, and the indices of the other (bad) points.
+    """
     M = np.zeros((st.grows.size, len(st.S)))
     Wsum = T = hbar = 0.0
-    all_ok = True
+    bad = []
     for pts in pts_list:
         W, ok, excess, pb, Bm, Gm = _block_terms(Ws, bq, w, pts, st)
-        if not np.all(ok):
-            all_ok = False
-            W, excess = np.where(ok, W, 0.0), np.where(ok, excess, 0.0)
-        M += (Gm * W) @ Bm.T
-        T += float(W @ excess) - float(np.sum(st.tail_abs * ((np.abs(Gm[1:]) * W) @ np.abs(Bm).T)))
-        Wsum += float(W.sum())
-        hbar += float(W @ (1.0 + pb + excess))
-    return sign * M, Wsum, T, hbar, all_ok
+        good = ok
+        if cutoff < np.inf:
+            tail = _tails(st, excess, ok, Bm, Gm)
+            good = ok & (W * tail <= cutoff)
+        Wg, ex = (W, excess) if np.all(good) else (np.where(good, W, 0.0), np.where(good, excess, 0.0))
+        M += (Gm * Wg) @ Bm.T
+        # Σ W tail = Σ W (h̄ - 1 - p̄) - Σ W |kept majorant with |γ| ≥ 2| (no per-point pass)
+        T += float(Wg @ ex) - float(np.sum(st.tail_abs * ((np.abs(Gm[1:]) * Wg) @ np.abs(Bm).T)))
+        Wsum += float(W @ ok)
+        hbar += float(Wg @ (1.0 + pb + ex))
+        idx = np.flatnonzero(~good)
+        bad.append(idx + pts.start if isinstance(pts, slice) else pts[idx])
+    return M, Wsum, T, hbar, np.concatenate(bad)
 
 
 def _moments(a1, delta, Wr, bq, w, rtol):
@@ -337,21 +359,21 @@ def _moments(a1, delta, Wr, bq, w, rtol):
     keep = s > 0
     s = s[keep]
     Ws = np.vstack([Wr[:1], Wr[1:][keep] * s[:, None]])
-    st = _plan(Ws, bq, w, rtol)
-    if st is None:
+    plan = _plan(Ws, bq, w, rtol, a1.size)
+    if plan is None:
         return None
-    M, Wsum, T, hbar, all_ok = _sums(Ws, bq, w, st, _blocks(w.size))
+    st, cutoff = plan
+    M, Wsum, T, hbar, bad = _sums(Ws, bq, w, st, _blocks(w.size), cutoff)
     budget = 0.25 * rtol * Wsum
-    bad = np.zeros(0, dtype=np.intp)
-    if not (all_ok and T <= budget):  # sum exactly the points with the largest bounds
+    if T > budget:  # the sample's cutoff was too lax: choose the exact points over all points
         W, tail = _point_tails(Ws, bq, w, st)
-        good, T = _select_good(W, tail, budget)
+        good, _ = _select_good(W, tail, budget)
+        keep_pts = np.flatnonzero(good)
+        chunks = [keep_pts[i:i + POINT_BLOCK] for i in range(0, keep_pts.size, POINT_BLOCK)]
+        M, _, T, hbar, _ = _sums(Ws, bq, w, st, chunks)
         bad = np.flatnonzero(~good)
-        if bad.size > BAD_COST * w.size:
-            return None
-        if bad.size:  # remove them from the moments (the invalid ones never entered)
-            Mb, _, _, hb, _ = _sums(Ws, bq, w, st, [bad], -1.0)
-            M, hbar = M + Mb, hbar - hb
+    if bad.size > MAX_COST * w.size or T > budget:
+        return None
     mom = np.bincount(st.alpha, weights=st.coeff * M[st.gpos, st.beta], minlength=len(st.S))
     # floating point: the point sums, the monomial products and the evaluation (|ξ| ≤ 1) err by
     # at most γ_n Σ|terms| (Higham, Accuracy and Stability, §3.1) with Σ|terms| ≤ Σ W h̄
@@ -395,8 +417,6 @@ def certified_sum(a: np.ndarray, Wr: np.ndarray, bq: np.ndarray, w: np.ndarray, 
         if res is None:
             continue
         sv, bound, bad, n_mono = res
-        if bad.size * nc + (n - nc) * nq > BAD_COST * n * nq:
-            continue
         if bad.size:
             cols = np.concatenate([bad, bad + nq])
             sv = sv + exact_sum(ac, Wr @ bq[cols].T, w[bad], chunk)
