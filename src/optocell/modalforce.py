@@ -37,11 +37,16 @@ a hopeless case costs a sample, not a pass; the moments are then summed block by
 (the fields of the SVD directions are formed per block from Φ, nothing of size r × 2 n_q is kept).
 Everything is deterministic: same inputs, same monomial set, bit-identical outputs.
 
-Where it applies (measured, see tests/test_core_modalforce.py): global PA with Kelvin-Voigt on an
-isotropic disc or the hazard pattern (the issue-13 listing protocol: 57 → ~4.5 ms per simulate),
-the elastic law with local PA. Motor fields with many near-zero points (``y``), the fluids (their
-run-in from rest rotates the direction by ~10-50 %) and local PA with Kelvin-Voigt spread too far
-for one expansion and are summed exactly, as before.
+Where it applies (measured on the listing protocol, disc 1000 µm², default mesh, one BLAS
+thread; see also tests/test_core_modalforce.py):
+
+* Kelvin-Voigt, global PA, isotropic motor: no point summed exactly, 54 → ~4.8 ms per simulate;
+* Kelvin-Voigt, global PA, ``y`` motor: its field vanishes along the x axis, where |v|/|x| is
+  large; ~27 % of the points are summed exactly, 58 → ~36 ms;
+* elastic law with local PA (two load fields, rank 2): 57 → ~8 ms;
+* the fluids (Maxwell, viscous; their run-in from rest turns the direction by 10-80 %) and
+  Kelvin-Voigt with local PA (~14 %) spread too far for one expansion: summed exactly, as before
+  (the failed plan costs a sample of the points, ≤ ~3 ms).
 """
 
 from __future__ import annotations

@@ -258,12 +258,15 @@ class ReducedModel:
         return self._sets[key]
 
     def quadrature_values(self, modes: "ModalSet | None" = None) -> np.ndarray:
-        """Φ at the adhesive quadrature points, (2 nq, size) (x rows, then y; cached per mode set)."""
+        """Φ at the adhesive quadrature points, (2 nq, size) (x rows, then y; cached per mode set).
+
+        Stored column-major: the F_tot sums (:mod:`optocell.modalforce`) multiply blocks of its
+        rows from the left, which then read contiguous memory."""
         size = self.m if modes is None else min(modes.size, self.m)
         key = ("quadrature", size)
         if key not in self._sets:
             P, _ = self.system.ops.adhesive_quadrature
-            self._sets[key] = np.asarray(P @ self.phi(modes))
+            self._sets[key] = np.asfortranarray(P @ self.phi(modes))
         return self._sets[key]
 
     # -- a-posteriori check ---------------------------------------------------------
