@@ -203,3 +203,31 @@ def test_majorant_bounds_one_point():
         excess, ok, _ = mf._majorant_excess(b, g, np.zeros(1, dtype=bool))
         kept = float(np.abs(Gm[1:, 0]) @ (st.tail_abs @ np.abs(Bm[:, 0])))
         assert ok[0] and abs(exact - approx) <= excess[0] - kept + 1e-15
+
+
+def test_lax_cutoff_falls_back_to_the_exact_choice_of_points(systems, monkeypatch):
+    """If the sample's per-point cutoff lets too much through, the points are chosen again over
+    all points (largest bounds summed exactly) and the result is still certified."""
+    pr = Protocol(4.0, PROFILES["rectangular"], "kelvin-voigt", -50.0, 400.0, 1.0)
+    bq, w, c, _ = _trajectory(systems["isotropic"], pr)
+    _, st0, _, _ = _compare(bq, w, c)
+    assert st0["method"] == "series" and st0["exact_points"] > 0
+    real = mf._plan
+
+    def lax(*args):
+        plan = real(*args)
+        return None if plan is None else (plan[0], np.inf)
+
+    monkeypatch.setattr(mf, "_plan", lax)
+    err, st, _, _ = _compare(bq, w, c)
+    assert st["method"] == "series" and st["exact_points"] > 0
+    assert err <= st["bound_rel"] <= 0.5 * RTOL
+
+
+def test_no_plan_cheaper_than_exact_means_exact(systems, monkeypatch):
+    pr = Protocol(4.0, PROFILES["double-sigmoid"], "kelvin-voigt", -50.0, 400.0, 1.0)
+    bq, w, c, _ = _trajectory(systems["isotropic"], pr)
+    monkeypatch.setattr(mf, "MAX_COST", 0.0)
+    err, st, fast, exact = _compare(bq, w, c)
+    assert st["method"] == "exact"
+    np.testing.assert_array_equal(fast, exact)
