@@ -76,3 +76,21 @@ def test_analyze_errors_name_the_flag_all_at_once(tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:  # a required row is required by argparse (exit 1, one line)
         main(["analyze", "energy", str(tmp_path / "c.csv")])
     assert exc.value.code == 1 and "--pa-time" in capsys.readouterr().err
+
+
+def test_every_table_command_declares_exactly_its_rows():
+    """static, simulate, fit, batch, analytic, sweep, demo and the six analyses: every flag is a
+    row (only cache, init, validate-config and pattern keep a few switches of their own)."""
+    parser = build_parser()
+    seen = set()
+    todo = list(_subparsers(parser).values())
+    while todo:
+        p = todo.pop()
+        subs = [a for a in p._actions if isinstance(a, argparse._SubParsersAction)]
+        todo += [q for a in subs for q in a.choices.values()]
+        cmd = p.get_default("table_command")
+        if cmd is None:
+            continue
+        seen.add(cmd)
+        assert _flags(p) == {f for o in T.options_for(cmd) for f in (o.flag, *o.aliases)}, cmd
+    assert {"static", "simulate", "fit", "batch", "analytic", "sweep", "demo"} | set(T.ANALYZE) <= seen

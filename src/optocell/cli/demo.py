@@ -13,26 +13,21 @@ import time
 
 import numpy as np
 
-from ..specs import table as T
+from . import options
 from .common import print_json
 
 
 def register(sub):
-    p = sub.add_parser("demo", help="run the built-in example end to end (static, time course, fit) into --out")
-    p.add_argument("--out", default="optocell-demo", help="output folder (default optocell-demo)")
-    p.add_argument("--overwrite", action="store_true", help="write into an --out folder holding files optocell did not write (kept)")
-    o = T.BY_NAME["mesh_size"]
-    p.add_argument(o.flag, dest=o.name, default=None, help=o.help)
-    p.add_argument("--seed", type=int, default=1, help="noise seed for the synthetic data")
-    p.add_argument("--json", action="store_true", help="print the results as one JSON object")
-    p.set_defaults(func=run)
+    options.add_command(sub, "demo", run, "run the built-in example end to end (static, time course, fit) into --out",
+                        doc=__doc__)
 
 
 def run(args) -> int:
     from ..io.atomic import staged_dir, write_json
 
     t0 = time.perf_counter()
-    h = T.BY_NAME["mesh_size"].check(args.mesh_size, text=True)
+    args = options.checked(args)  # --out (default optocell-demo), --mesh-size, --seed: their rows
+    h = args.mesh_size
     say = (lambda *a: None) if args.json else print
     with staged_dir(args.out, "demo") as out:
         report = {"static": static_step(out, h, say)}

@@ -15,7 +15,8 @@ from ..specs import table as T
 from ..specs.spec import RunSpec
 
 _GROUPS = {"geometry": "geometry", "model": "mechanics", "protocol": "time course", "fit": "fit",
-           "output": "output", "engine": "engine", "analysis": "analysis", None: "parameter set"}
+           "output": "output", "engine": "engine", "analysis": "analysis", "command": "command",
+           None: "parameter set"}
 
 
 def add_options(parser: argparse.ArgumentParser, command: str) -> None:

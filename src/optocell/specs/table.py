@@ -19,9 +19,10 @@ Each row (:class:`Option`) holds, in this order:
               ``[base]``/``[[runs]]``/``[sweep.parameters]`` tables of a sweep config,
               ``conditions``: the ``[conditions.NAME]`` tables of a batch)
 ``spec``      the spec class holding it (``geometry``, ``model``, ``protocol``, ``fit``,
-              ``output``, ``engine``), ``analysis`` for options of ``optocell analyze`` only
-              (checked like every row, not part of a :class:`~optocell.specs.RunSpec`), or
-              ``None`` for resolution inputs (``preset``)
+              ``output``, ``engine``), ``analysis`` for options of ``optocell analyze`` only and
+              ``command`` for other options of one command (``demo --seed``): checked like
+              every row, not part of a :class:`~optocell.specs.RunSpec`; or ``None`` for
+              resolution inputs (``preset``)
 
 and optional keyword columns: ``what`` (the quantity named in range errors),
 ``required`` (commands where the flag is required), ``defaults`` (per-command defaults,
@@ -497,16 +498,17 @@ OPTIONS = [
            "adhesion: intensity subtracted before integrating", (ADHESION, IMAGES), "analysis"),
     # output
     Option("out", "--out", "out", "path", None, None, "output folder (see the command's description for its files)",
-           ("static", "simulate", "analytic", "fit", "batch", "sweep") + ANALYZE, "output",
-           required=("batch", "sweep", SAMPLES)),
+           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo") + ANALYZE, "output",
+           required=("batch", "sweep", SAMPLES), defaults=(("demo", "optocell-demo"),)),
     Option("overwrite", "--overwrite", "overwrite", "bool", False, None,
            "write into an --out folder holding files optocell did not write (they are kept)",
-           ("static", "simulate", "analytic", "fit", "batch", "sweep") + ANALYZE, "output"),
+           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo") + ANALYZE, "output"),
     Option("force", "--force", "force", "bool", False, None,
            "run even if the mesh or image is estimated not to fit in memory",
            ("static", "simulate", "fit", "batch", "sweep") + ANALYZE[:-1], "output"),
     Option("json", "--json", "json", "bool", False, None, "print the result as one JSON object",
-           ("static", "simulate", "analytic", "fit", "batch", "sweep") + ANALYZE, "output"),
+           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo") + ANALYZE, "output"),
+    Option("seed", "--seed", "seed", "int", 1, "[0, inf)", "noise seed for the synthetic data", ("demo",), "command"),
     Option("fields", "--fields", "fields", "bool", False, None,
            "write displacement/traction/stress fields over time (XDMF)", ("simulate",), "output"),
     Option("fields_every", "--fields-every", "fields_every", "int", 10, "[1, inf)", "with --fields: write every N-th step",
