@@ -45,7 +45,9 @@ run-in). The fluids have no steady state of their own: they start at rest (u = w
 the background stress switched on ``run_in_s`` before the first output time (default 3 τ_c,
 the listing's "lag time") and keep creeping; the drift is reported, not hidden.
 
-Adding a law is one subclass of :class:`Law` here and one line in :data:`LAW_CLASSES`.
+Adding a law is one subclass of :class:`Law` here and one line in :data:`LAW_CLASSES`: every
+command (``--model``, aliases in :data:`LAW_ALIASES`), the full and reduced backends and the
+fits (``FIT_LAWS``, ``--select``) take it from there; ``fit_excluded`` keeps it out of fits.
 """
 
 from __future__ import annotations
