@@ -317,7 +317,7 @@ OPTIONS = [
     Option("pattern", "--pattern", "pattern", "pattern", "disc", None,
            "micropattern name (optocell.patterns.PATTERN_NAMES: disc, donut, hazard, h, crossbow, ...)",
            SIM + FIT + COND + (DECAY,), "geometry",
-           variants=(variant(DECAY, allowed=("disc", "square"), help="named cell outline (needs --area)"),)),
+           variants=(variant(DECAY, type="str", allowed=("disc", "square"), help="named cell outline (needs --area)"),)),
     Option("area", "--area", "area_um2", "float", 1000.0, "(0, inf)",
            "projected cell area [µm²] (the outline's area; named patterns are sized by it unless --size is given)",
            SIM + FIT + COND + PAT + ("analytic", DECAY), "geometry", limits="[1e-3, 1e8]", defaults=((DECAY, None),),
