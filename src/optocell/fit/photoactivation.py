@@ -234,6 +234,7 @@ class _Param:
     def __init__(self, name: str, t_span: float, dt: float, sigma_back: float, offsets=None):
         self.name = name
         self.reported = param_names(name)
+        self._cls = None  # the profile class, once make_profile has resolved the name
         #: pulse train: onsets relative to the first, every pulse with the same parameters
         self.offsets = None if offsets is None or len(offsets) < 2 else tuple(float(o) for o in offsets)
         T = max(t_span, 2.0 * dt)
@@ -280,7 +281,11 @@ class _Param:
 
     def profile(self, th: np.ndarray, t0: float):
         vals = dict(zip(self.reported, self.reported_values(th)))
-        one = make_profile(self.name, t0_s=t0, **vals)
+        if self._cls is None:  # names checked once by make_profile; then the class directly
+            one = make_profile(self.name, t0_s=t0, **vals)  # (its lookup was ~10 % of a batch fit)
+            self._cls = type(one)
+        else:
+            one = self._cls(t0_s=t0, **vals)
         if self.offsets is None:
             return one
         return PulseTrain(tuple(one.with_onset(t0 + o) for o in self.offsets))
