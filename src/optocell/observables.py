@@ -90,6 +90,36 @@ def total_force_modal_nN(Y: float, basis_q: np.ndarray, weights: np.ndarray, c: 
     * otherwise (``method="auto"``) the certified series of :mod:`optocell.modalforce`: its
       rigorous error bound is ≤ ``rtol``/2 of max |F|, or it falls back to the exact sum over all
       points at every step (``method="exact"`` forces that; ``stats`` receives which was used).
+
+    Parameters
+    ----------
+    Y : float
+        Foundation stiffness [kPa/µm]; T = Y u.
+    basis_q : ndarray (2 nq, m)
+    weights : ndarray (nq,)
+        Quadrature weights [µm²].
+    c : ndarray (n_steps, m)
+        Modal coordinates of the trajectory.
+    chunk : int
+        Steps per block of the exact sum.
+    rtol : float
+        Certified bound on max_t |F - F_exact| / max_t |F_exact| of the series.
+    method : {"auto", "exact"}
+    stats : dict, optional
+        Filled with ``method`` ("zero", "rank-1", "series", "exact") and, for the series,
+        ``bound_rel``, ``exact_points``, ``exact_steps``, ``monomials``, ``cap``.
+
+    Returns
+    -------
+    ndarray (n_steps,)
+        F_tot [nN].
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> bq = np.array([[1.0, 0.0], [0.0, 1.0]])  # one point: Φ_x = (1, 0), Φ_y = (0, 1)
+    >>> total_force_modal_nN(2.0, bq, np.array([0.5]), np.array([[3.0, 4.0]]))
+    array([5.])
     """
     from . import modalforce
 
