@@ -53,6 +53,7 @@ fits (``FIT_LAWS``, ``--select``) take it from there; ``fit_excluded`` keeps it 
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass
 from typing import Any, ClassVar, Optional
 
@@ -144,8 +145,8 @@ def filter_modes(E, p, q, f: np.ndarray, x0: np.ndarray, scale: Optional[np.ndar
     0.5-0.8 s of a 1-s command). Quasi-static modes (E = p = 0) come out as x = q f.
     """
     if scale is not None:
-        p, q = p * scale, q * scale
-        g = p[:, None] * f[None, :-1] + q[:, None] * f[None, 1:]
+        pq = np.stack([p * scale, q * scale], axis=1)  # (m, 2): one product, no (m, N) temporaries
+        g = pq @ np.stack([f[:-1], f[1:]])
     else:
         g = p[:, None] * f[:, :-1] + q[:, None] * f[:, 1:]
     return linear_scan(np.asarray(E, dtype=float), g, np.asarray(x0, dtype=float))
@@ -154,11 +155,14 @@ def filter_modes(E, p, q, f: np.ndarray, x0: np.ndarray, scale: Optional[np.ndar
 def linear_scan(E: np.ndarray, g: np.ndarray, x0: np.ndarray, block: int = 16) -> np.ndarray:
     """x (m, n+1) with x[:, 0] = x0 and x_{k+1} = E x_k + g_k, E (m,), g (m, n).
 
-    Blocks of ``block`` steps: inside a block x_{j+1} = Σ_{k≤j} E^{j-k} g_k + E^{j+1} c, one
-    batched matrix product with the lower-triangular Toeplitz matrix of powers of E; the block
-    start values c obey the same recurrence with E^block, solved by recursion (depth
-    log_block n). Only powers E^0..E^block appear, so |E| ≤ 1 (every law here) stays stable;
-    the result equals the step-by-step recursion to rounding (tests/test_laws.py).
+    Blocks of ``block`` steps: inside block b, x_{bB+j+1} = Σ_{k≤j} E^{j-k} g_{bB+k} + E^{j+1} c_b
+    with c_b the value at the block's start, which is one batched matrix product of the
+    inputs augmented by c_b, [g_b | c_b], with the lower-triangular Toeplitz matrix of powers
+    of E augmented by the row E^{j+1}. The starts c_b obey the same recurrence with E^B and
+    the blocks' last local sums, solved by recursion (depth log_B n). Only powers E^0..E^B
+    appear, so |E| ≤ 1 (every law here) stays stable; the result equals the step-by-step
+    recursion to rounding (tests/test_dynamics_integrators.py). The power matrices are kept
+    per content of E (a fit calls this with the same E hundreds of times).
 
     >>> import numpy as np
     >>> linear_scan(np.array([0.5]), np.ones((1, 3)), np.array([0.0]))
@@ -171,19 +175,64 @@ def linear_scan(E: np.ndarray, g: np.ndarray, x0: np.ndarray, block: int = 16) -
         return out
     nb = -(-n // block)
     width = block if nb > 1 else n
-    G = np.zeros((m, nb * width))
-    G[:, :n] = g
-    G = G.reshape(m, nb, width)
-    j = np.arange(width)
-    lag = j[:, None] - j[None, :]
-    powers = E[:, None] ** j[None, :]  # E^0 .. E^(width-1)
-    toeplitz = np.where(lag >= 0, powers[:, np.maximum(lag, 0)], 0.0)  # [i, j, k] = E_i^(j-k)
-    Y = np.matmul(G, toeplitz.transpose(0, 2, 1))
-    after = powers * E[:, None]  # E^1 .. E^width
-    starts = x0[:, None] if nb == 1 else linear_scan(after[:, -1], Y[:, :-1, -1], x0, block)
-    Y += after[:, None, :] * starts[:, :, None]
+    aug, last_row, e_block = _scan_powers(E, width)
+    G, Y = _workspace((m, nb, width + 1), (m, nb, width))  # G: [inputs of the block | its start value]
+    full = n // width
+    G[:, :full, :width] = g[:, :full * width].reshape(m, full, width)
+    if full < nb:
+        rest = n - full * width
+        G[:, full, :rest] = g[:, full * width:]
+        G[:, full, rest:width] = 0.0
+    if nb == 1:
+        G[:, 0, width] = x0
+    else:
+        local_last = np.matmul(G[:, :-1, :width], last_row[:, :, None])[:, :, 0]
+        G[:, :, width] = linear_scan(e_block, local_last, x0, block)
+    np.matmul(G, aug, out=Y)
     out[:, 1:] = Y.reshape(m, -1)[:, :n]
     return out
+
+
+_WORK = threading.local()
+
+
+def _workspace(*shapes):
+    """Scratch arrays of these shapes, kept per thread and reused between calls.
+
+    A fit calls the scan hundreds of times with the same shapes; fresh ~1 MB temporaries each
+    time cost page faults (glibc returns freed large blocks to the kernel), which made the scan
+    3× slower inside a fit than alone (0.85 vs 0.27 ms for 24 modes × 3540 steps).
+    """
+    store = getattr(_WORK, "arrays", None)
+    if store is None:
+        store = _WORK.arrays = {}
+    if len(store) > 8 and shapes not in store:
+        store.clear()
+    arrays = store.get(shapes)
+    if arrays is None:
+        arrays = store[shapes] = tuple(np.empty(sh) for sh in shapes)
+    return arrays
+
+
+_SCAN_POWERS: dict = {}
+
+
+def _scan_powers(E: np.ndarray, width: int):
+    """(augmented Toeplitz (m, B+1, B), last Toeplitz row E^(B-1-k) (m, B), E^B (m,)), by content."""
+    key = (E.tobytes(), E.shape, width)
+    hit = _SCAN_POWERS.get(key)
+    if hit is None:
+        j = np.arange(width)
+        lag = j[:, None] - j[None, :]
+        powers = E[:, None] ** j[None, :]  # E^0 .. E^(B-1)
+        aug = np.empty((E.size, width + 1, width))
+        aug[:, :width, :] = np.where(lag >= 0, powers[:, np.maximum(lag, 0)], 0.0).transpose(0, 2, 1)
+        aug[:, width, :] = powers * E[:, None]  # E^1 .. E^B: the start value's weights
+        hit = (aug, np.ascontiguousarray(powers[:, ::-1]), powers[:, -1] * E)
+        if len(_SCAN_POWERS) >= 16:
+            _SCAN_POWERS.clear()
+        _SCAN_POWERS[key] = hit
+    return hit
 
 
 def run_in_state(a, b, f0: np.ndarray, n_steps: int, dt: float, integrator: str) -> np.ndarray:
