@@ -56,6 +56,15 @@ from dataclasses import dataclass
 from typing import Any, Optional
 
 from ..errors import InputError, require_range
+from ..laws import LAW_CLASSES
+
+
+def _law_help() -> str:
+    """--model's help, from the law objects (a new law in laws.py shows up here by itself)."""
+    names = list(LAW_CLASSES)
+    excluded = [n for n, cls in LAW_CLASSES.items() if getattr(cls, "fit_excluded", None)]
+    text = f"constitutive law: {', '.join(names[:-1])} or {names[-1]} (aliases: see optocell.laws)"
+    return text + (f"; fits exclude {', '.join(excluded)}" if excluded else "")
 
 #: value types of the table and the words used in error messages
 TYPES = {
@@ -391,8 +400,7 @@ OPTIONS = [
            "model", limits="[1e-4, 1e4]"),
     # time course
     Option("model", "--model", "model", "law", "kelvin-voigt", None,
-           "constitutive law: kelvin-voigt, elastic, maxwell or viscous (aliases: see optocell.laws); "
-           "fits exclude viscous", TC + FIT + COND + (DECAY,), "protocol",
+           _law_help(), TC + FIT + COND + (DECAY,), "protocol",
            variants=(variant(DECAY, type="str", allowed=("auto", "disc", "none"), default="auto",
                              help="model fitted for l_p: auto (disc model for --pattern disc), disc "
                                   "(equivalent-radius disc for any outline), none"),)),
