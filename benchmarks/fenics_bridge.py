@@ -24,6 +24,34 @@ from pathlib import Path
 
 import numpy as np
 
+# the listing protocol both benchmark scripts (run.py, whole_process.py) run
+MOTOR = "isotropic"
+LP_UM = 3.75
+SIGMA_BACK_KPA = 3.91
+PA = {"sigma0_kPa": 1.8, "t_act_s": 79.0, "t_rel_s": 416.0, "tau_act_s": 33.0, "tau_rel_s": 60.0}
+T_START_S, T_END_S, DT_S = -300.0, 1000.0, 1.0
+
+
+def fenics_case() -> dict:
+    """The listing case as fenics_reference.py reads it."""
+    return {"lp_um": LP_UM, "sigma_back_kPa": SIGMA_BACK_KPA, "motor": MOTOR, "start": "static",
+            "profile": {"kind": "double-sigmoid", **PA},
+            "t_start_s": T_START_S, "t_end_s": T_END_S, "dt_s": DT_S}
+
+
+class Report:
+    """Prints a benchmark's lines and keeps them for its results file."""
+
+    def __init__(self):
+        self.lines: list[str] = []
+
+    def __call__(self, s: str = "") -> None:
+        print(s, flush=True)
+        self.lines.append(s)
+
+    def text(self) -> str:
+        return "\n".join(self.lines) + "\n"
+
 SCRIPT = Path(__file__).resolve().with_name("fenics_reference.py")
 EXIT_NO_DOLFIN = 3
 

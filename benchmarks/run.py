@@ -77,11 +77,7 @@ if str(HERE) not in sys.path:
 
 # --- the listing protocol (issues 3/5) --------------------------------------------------------
 AREA_UM2 = 1000.0
-MOTOR = "isotropic"
-LP_UM = 3.75
-SIGMA_BACK_KPA = 3.91
-PA = {"sigma0_kPa": 1.8, "t_act_s": 79.0, "t_rel_s": 416.0, "tau_act_s": 33.0, "tau_rel_s": 60.0}
-T_START_S, T_END_S, DT_S = -300.0, 1000.0, 1.0
+from fenics_bridge import DT_S, LP_UM, MOTOR, PA, SIGMA_BACK_KPA, T_END_S, T_START_S, Report, fenics_case  # noqa: E402,F401
 LAW = "kelvin-voigt"
 MESH_SIZE_UM = 0.8  # -> ~15k P2 DOFs on the 1000 µm² disc
 GRADED_GRADING = 3.0  # row e: optocell default grading; same accuracy as the uniform mesh
@@ -105,12 +101,6 @@ TARGETS = {
     "i4_fit": 2.0,
     "i4_sel": 30.0,
 }
-
-
-def fenics_case() -> dict:
-    return {"lp_um": LP_UM, "sigma_back_kPa": SIGMA_BACK_KPA, "motor": MOTOR, "start": "static",
-            "profile": {"kind": "double-sigmoid", **PA},
-            "t_start_s": T_START_S, "t_end_s": T_END_S, "dt_s": DT_S}
 
 
 def _protocol():
@@ -279,18 +269,6 @@ def fmt_err(x) -> str:
 
 def verdict(ok) -> str:
     return "n/a " if ok is None else ("PASS" if ok else "FAIL")
-
-
-class Report:
-    def __init__(self):
-        self.lines: list[str] = []
-
-    def __call__(self, s: str = "") -> None:
-        print(s, flush=True)
-        self.lines.append(s)
-
-    def text(self) -> str:
-        return "\n".join(self.lines) + "\n"
 
 
 # --- machine facts ----------------------------------------------------------------------------

@@ -175,9 +175,7 @@ def make_data(work: Path) -> dict:
 
 
 def fenics_listing_whole(data: dict, work: Path, runs: int, R) -> list:
-    from run import fenics_case
-
-    from fenics_bridge import SCRIPT, _clean_env, fenics_available, fenics_python
+    from fenics_bridge import SCRIPT, _clean_env, fenics_available, fenics_case, fenics_python
 
     if not fenics_available():
         R("  FEniCS: skipped (/usr/bin/python3 cannot import dolfin; apt-get install python3-dolfin)")
@@ -389,7 +387,7 @@ def main(argv=None) -> int:
     add_arguments(ap)
     ap.add_argument("--out", metavar="FILE", help="also write the report to FILE")
     args = ap.parse_args(argv)
-    from run import Report
+    from fenics_bridge import Report
 
     R = Report()
     R(f"optocell whole-process benchmark {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; "

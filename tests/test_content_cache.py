@@ -45,7 +45,7 @@ def test_second_identical_build_system_is_a_hit():
 
 
 def test_factorizations_and_reduced_model_reused_across_calls():
-    from optocell.reduced import reduced_model
+    from optocell.reduced_cache import reduced_model
 
     s1 = build_system(patterns.disc(1000.0), Model(lp=4.0), motor="y", mesh_size_um=H)
     rm = reduced_model(s1, False)

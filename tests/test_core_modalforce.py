@@ -18,7 +18,7 @@ from optocell import patterns
 from optocell.linalg import single_thread_blas
 from optocell.mesh import HalfPlane
 from optocell.params import Model
-from optocell.reduced import reduced_model
+from optocell.reduced_cache import reduced_model
 from optocell.system import build_system
 from optocell.timecourse import Protocol, simulate
 

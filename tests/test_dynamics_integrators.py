@@ -162,7 +162,7 @@ def test_a_new_law_is_one_class(disc, monkeypatch):
 
 def test_a_law_keeps_its_checked_modes_when_the_basis_grows():
     """KV checked with m0 modes gives the same numbers after Maxwell grew the shared basis."""
-    from optocell.reduced import reduced_model
+    from optocell.reduced_cache import reduced_model
 
     s = build_system(patterns.disc(1000.0), Model(lp=3.9), "y", 2.0)
     prof = act.DoubleSigmoid(1.8, 79.0, 416.0, 33.0, 60.0)

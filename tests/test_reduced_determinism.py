@@ -14,7 +14,8 @@ import pytest
 import optocell as oc
 from optocell import activation as act
 from optocell.laws import get_law, run_in_steps
-from optocell.reduced import build_reduced_model, reduced_model
+from optocell.reduced import build_reduced_model
+from optocell.reduced_cache import reduced_model
 from optocell.timecourse import Protocol, energy_trace, simulate
 
 SB = 2.0

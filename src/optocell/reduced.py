@@ -488,20 +488,10 @@ class ReducedModel:
 def build_reduced_model(system, local_pa: bool) -> ReducedModel:
     """A new reduced model of ``system`` for its global (or global + local PA) load fields.
 
-    The builder behind :func:`reduced_model`'s per-system cache (a persistent cache wraps it).
+    The builder behind :func:`optocell.reduced_cache.reduced_model`'s per-system cache (a persistent cache wraps it).
     """
     ops = system.ops
     loads = np.column_stack([ops.f_motor, ops.f_pa]) if local_pa else ops.f_motor[:, None]
     return ReducedModel(system, loads)
 
 
-def reduced_model(system, local_pa: bool) -> ReducedModel:
-    """The cached reduced model of ``system`` (one or two load fields)."""
-    key = "reduced:local" if local_pa else "reduced:global"
-
-    def build():
-        from .reduced_cache import load_or_build  # the disk cache (optocell.cache) around build_reduced_model
-
-        return load_or_build(system, local_pa)
-
-    return system.cached(key, build)

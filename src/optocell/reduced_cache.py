@@ -201,3 +201,13 @@ def load_or_build(system, local_pa: bool):
                              describe=f"system {system.ops.mesh.key} local_pa={local_pa}")
     rm._cache_parts = parts
     return rm
+
+
+def reduced_model(system, local_pa: bool):
+    """The reduced model of ``system`` (one or two load fields), cached per system and on disk.
+
+    Lives here, above :mod:`optocell.reduced`, so the imports run one way (reduced_cache →
+    reduced).
+    """
+    key = "reduced:local" if local_pa else "reduced:global"
+    return system.cached(key, lambda: load_or_build(system, local_pa))

@@ -28,7 +28,8 @@ from . import activation as act
 from . import observables as obs
 from .errors import InputError, require, require_finite, require_positive
 from .laws import FullContext, canonical_integrator, canonical_law, get_law, run_in_steps
-from .reduced import ReducedModelError, reduced_model
+from .reduced import ReducedModelError
+from .reduced_cache import reduced_model
 from .system import System
 
 log = logging.getLogger(__name__)
