@@ -78,6 +78,9 @@ def _run(args, spec, out, figures) -> int:
         starts = {opts.profile: opts.start_dict} if opts.start else None
         selection = select_models(curve, trace, starts=starts, precomputed=[fit], **kw)
 
+    job = None  # the figures are drawn while the rest is assembled
+    if out is not None and not spec.output.no_plot:
+        job = figures.submit("optocell.fit.outputs:fit_figures", fit, curve, selection)
     from ..fit.outputs import headline
 
     head, desc = headline(fit, selection)
@@ -95,7 +98,7 @@ def _run(args, spec, out, figures) -> int:
 
     written = []
     if out is not None:
-        written = _write_outputs(spec, opts, args.data, curve, fit, selection, decay, software_versions(), figures)
+        written = _write_outputs(spec, opts, args.data, curve, fit, selection, decay, software_versions(), job)
         result["out"] = [str(w) for w in written]
     if spec.output.json:
         print_json(result)
@@ -152,16 +155,15 @@ def _print_result(result: dict, fit, selection, opts, desc) -> None:
             print(f"  excluded: {e['model']}: {e['reason']}")
 
 
-def _write_outputs(spec, opts, data_file, curve, fit, selection, decay, versions, figures=None) -> list:
-    """Build every output in memory first (the figures in the figure process meanwhile), then
+def _write_outputs(spec, opts, data_file, curve, fit, selection, decay, versions, job=None) -> list:
+    """Build every output in memory first (``job``: the figures, being drawn meanwhile), then
     publish the folder as a whole."""
     from ..fit import presets
     from ..fit.outputs import fit_columns, fit_document, headline, write_fit_outputs
     from ..io.atomic import staged_dir
 
-    job = None
-    if not spec.output.no_plot:
-        job = (figures or FigureProcess(inline=True)).submit("optocell.fit.outputs:fit_figures", fit, curve, selection)
+    if job is None and not spec.output.no_plot:
+        job = FigureProcess(inline=True).submit("optocell.fit.outputs:fit_figures", fit, curve, selection)
 
     settings = {
         "lp_um": opts.lp_um, "lp_stderr_um": opts.lp_stderr_um, "lp_source": opts.lp_source,

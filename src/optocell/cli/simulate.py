@@ -57,6 +57,8 @@ def _run(spec, figures) -> int:
     finally:
         if bar is not None:
             bar.close()
+    plots = bool(spec.output.out) and not spec.output.no_plot
+    job = energy_png_job(figures, tc) if plots else None  # drawn while the rest is assembled
     summary = tc.summary()
     summary["inputs"] = spec.inputs()
     summary["model"] = system.model.describe()
@@ -70,7 +72,7 @@ def _run(spec, figures) -> int:
         from ..io.atomic import staged_dir
 
         with staged_dir(spec.output.out, "simulate") as tmp:
-            write_outputs(tmp, system, tc, summary, v, plots=not spec.output.no_plot, figures=figures)
+            write_outputs(tmp, system, tc, summary, v, plots=plots, job=job)
     if spec.output.json:
         print_json(summary)
     else:
@@ -80,22 +82,27 @@ def _run(spec, figures) -> int:
     return 0
 
 
-def write_outputs(out: Path, system, tc, summary, v, plots: bool = True, figures=None) -> None:
+def energy_png_job(figures, tc):
+    """Start drawing energy.png of ``tc`` in ``figures`` (a :class:`~.figures.FigureProcess`;
+    in-process without one); ``.result()`` gives ``{"energy.png": bytes}``."""
+    # what the figure shows, nothing more: plain arrays unpickle without importing the core
+    # (optocell.timecourse imports scipy.sparse) in the figure process
+    light = SimpleNamespace(time_s=tc.time_s, strain_energy_pJ=tc.strain_energy_pJ,
+                            sigma_act_kPa=tc.sigma_act_kPa, protocol=SimpleNamespace(law=tc.protocol.law))
+    return (figures or FigureProcess(inline=True)).submit("optocell.plot.timecourse:energy_figure", light,
+                                                          name="energy.png")
+
+
+def write_outputs(out: Path, system, tc, summary, v, plots: bool = True, figures=None, job=None) -> None:
     """energy.csv, summary.json, (fields.xdmf) and, unless ``plots`` is False, energy.png.
 
-    ``figures``: a :class:`~optocell.cli.figures.FigureProcess` drawing energy.png while the
-    other files are written (in-process without one).
+    ``job``: energy.png already being drawn (:func:`energy_png_job`); else it is drawn here,
+    in ``figures`` (a :class:`~optocell.cli.figures.FigureProcess`) or in-process.
     """
     from ..io.atomic import atomic_path, write_csv, write_json
 
-    job = None
-    if plots:
-        figures = figures or FigureProcess(inline=True)
-        # what the figure shows, nothing more: plain arrays unpickle without importing the
-        # core (optocell.timecourse imports scipy.sparse) in the figure process
-        light = SimpleNamespace(time_s=tc.time_s, strain_energy_pJ=tc.strain_energy_pJ,
-                                sigma_act_kPa=tc.sigma_act_kPa, protocol=SimpleNamespace(law=tc.protocol.law))
-        job = figures.submit("optocell.plot.timecourse:energy_figure", light, name="energy.png")
+    if plots and job is None:
+        job = energy_png_job(figures, tc)
     write_csv(out / "energy.csv", {
         "time_s": tc.time_s,
         "sigma_act_kPa": tc.sigma_act_kPa,

@@ -105,9 +105,14 @@ def plot_fit_summary(fit, curve=None, axes=None, headline: str = ""):
     if axes is None:
         from .common import new_figure
 
-        fig, _ = new_figure(1, 1, figsize=(11.0, 5.2), layout="constrained")
+        # fixed margins (inches) instead of constrained layout: the solver's extra draw pass was
+        # ~20 % of drawing fit.png, which a warm `optocell fit --out` waits for
+        W, H = 11.0, 5.2
+        fig, _ = new_figure(1, 1, figsize=(W, H))
         fig.clear()
-        gs = fig.add_gridspec(2, 2, height_ratios=(3, 1.3), width_ratios=(1.6, 1))
+        gs = fig.add_gridspec(2, 2, height_ratios=(3, 1.3), width_ratios=(1.6, 1), left=0.75 / W,
+                              right=1 - 0.15 / W, bottom=0.55 / H, top=1 - 0.5 / H, wspace=0.2,
+                              hspace=0.5)
         a_e = fig.add_subplot(gs[0, 0])
         axes = [a_e, fig.add_subplot(gs[1, 0], sharex=a_e), fig.add_subplot(gs[:, 1])]
     plot_fit(fit, curve, ax=axes[0])

@@ -7,8 +7,11 @@ from .common import new_figure
 
 def energy_figure(tc, path=None, axes=None):
     own = axes is None
-    if own:
-        fig, axes = new_figure(2, 1, figsize=(7, 5.5), sharex=True, gridspec_kw={"height_ratios": [2, 1]})
+    if own:  # fixed margins (inches) instead of tight_layout: one draw less (~40 ms of ~150)
+        W, H = 7.0, 5.5
+        fig, axes = new_figure(2, 1, figsize=(W, H), sharex=True,
+                               gridspec_kw={"height_ratios": [2, 1], "left": 0.85 / W, "right": 1 - 0.2 / W,
+                                            "bottom": 0.6 / H, "top": 1 - 0.4 / H, "hspace": 0.08})
     else:
         fig = axes[0].figure
     axes[0].plot(tc.time_s, tc.strain_energy_pJ, "k-", lw=1.5, label=f"{tc.protocol.law}")
@@ -19,7 +22,7 @@ def energy_figure(tc, path=None, axes=None):
     axes[1].plot(tc.time_s, tc.sigma_act_kPa, "C3-", lw=1.2)
     axes[1].set_ylabel("σ_act [kPa]")
     axes[1].set_xlabel("time after PA onset [s]")
-    if own or path is not None:
+    if path is not None and not own:
         fig.tight_layout()
     if path is not None:
         from .common import save
