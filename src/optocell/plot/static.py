@@ -35,25 +35,26 @@ def displacement_map(result, ax=None):
 
 
 def stress_map(result, ax=None):
-    """Mean total 2D stress (σxx + σyy)/2 per element [kPa·µm] (Fig. 2c)."""
-    ax = axes_or_new(ax)
-    mesh = result.system.mesh
+    """Mean total 2D stress (σxx + σyy)/2 per element [kPa·µm = nN/µm] (Fig. 2c)."""
     S = result.stress_elements_nN_per_um()
-    tpc = ax.tripcolor(_tri(mesh), facecolors=0.5 * (S[:, 0, 0] + S[:, 1, 1]), cmap="magma")
-    ax.figure.colorbar(tpc, ax=ax, label="(σxx+σyy)/2 [nN/µm]")
-    ax.set_title("total stress")
-    _outline(ax, mesh)
-    return ax
+    return _field_map(result, ax, "total stress", "(σxx+σyy)/2 [nN/µm]", "magma",
+                      facecolors=0.5 * (S[:, 0, 0] + S[:, 1, 1]))
 
 
 def traction_map(result, ax=None):
     """|T| = Y|u| on the adhesive region [kPa] (Fig. 2d)."""
+    T = result.traction_vertices_kPa()
+    return _field_map(result, ax, "traction", "|T| [kPa]", "inferno", np.linalg.norm(T, axis=1),
+                      shading="gouraud")
+
+
+def _field_map(result, ax, title: str, label: str, cmap: str, *values, **tripcolor_kw):
+    """A field on the mesh of ``result`` (vertex ``values`` or ``facecolors``), colour bar, outline."""
     ax = axes_or_new(ax)
     mesh = result.system.mesh
-    T = result.traction_vertices_kPa()
-    tpc = ax.tripcolor(_tri(mesh), np.linalg.norm(T, axis=1), shading="gouraud", cmap="inferno")
-    ax.figure.colorbar(tpc, ax=ax, label="|T| [kPa]")
-    ax.set_title("traction")
+    tpc = ax.tripcolor(_tri(mesh), *values, cmap=cmap, **tripcolor_kw)
+    ax.figure.colorbar(tpc, ax=ax, label=label)
+    ax.set_title(title)
     _outline(ax, mesh)
     return ax
 
