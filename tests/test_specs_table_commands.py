@@ -79,8 +79,8 @@ def test_analyze_errors_name_the_flag_all_at_once(tmp_path, capsys):
 
 
 def test_every_table_command_declares_exactly_its_rows():
-    """static, simulate, fit, batch, analytic, sweep, demo and the six analyses: every flag is a
-    row (only cache, init, validate-config and pattern keep a few switches of their own)."""
+    """Every subcommand (static, simulate, fit, batch, analytic, sweep, demo, the six analyses,
+    cache, init, validate-config, pattern show|export): every flag is a row of the table."""
     parser = build_parser()
     seen = set()
     todo = list(_subparsers(parser).values())
@@ -93,4 +93,27 @@ def test_every_table_command_declares_exactly_its_rows():
             continue
         seen.add(cmd)
         assert _flags(p) == {f for o in T.options_for(cmd) for f in (o.flag, *o.aliases)}, cmd
-    assert {"static", "simulate", "fit", "batch", "analytic", "sweep", "demo"} | set(T.ANALYZE) <= seen
+    assert {"static", "simulate", "fit", "batch", "analytic", "sweep", "demo", "cache", "init", "validate-config",
+            "pattern show", "pattern export"} | set(T.ANALYZE) <= seen
+
+
+def test_utility_commands_check_their_rows(tmp_path, capsys, monkeypatch):
+    """cache, init and pattern export: their switches are rows (checked, one line naming the flag)."""
+    monkeypatch.setenv("OPTOCELL_CACHE_DIR", str(tmp_path / "cache"))
+    assert main(["init", str(tmp_path / "a.toml"), "--for", "bogus"]) == 1
+    assert capsys.readouterr().err.strip() == ("optocell init: error: --for (for_command): must be one of simulate, "
+                                               "static, got 'bogus'")
+    assert not (tmp_path / "a.toml").exists()
+    assert main(["init", str(tmp_path / "a.toml"), "--for", "static"]) == 0
+    assert "[static]" in (tmp_path / "a.toml").read_text()
+    assert main(["validate-config", str(tmp_path / "a.toml"), "--for", "bogus"]) == 1
+    assert "--for (for_command): must be one of simulate, static, sweep, conditions" in capsys.readouterr().err
+    o = T.lookup("kind", "cache")
+    assert o.check(["mesh", "ops,reduced"], text=True) == ("mesh", "ops", "reduced")  # repeated and comma-separated
+    assert T.lookup("kind", T.IMAGES).check("actin", text=True) == "actin"  # analyze images keeps its choice
+    capsys.readouterr()
+    assert main(["cache", "info", "--kind", "mesh", "--kind", "ops", "--json"]) == 0
+    # pattern export --out is one file (not an output folder claimed up front)
+    out = tmp_path / "h.geojson"
+    assert main(["pattern", "export", "h", "--size", "40", "--out", str(out)]) == 0
+    assert out.is_file() and not (tmp_path / ".h.geojson.optocell").exists()

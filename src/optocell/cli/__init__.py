@@ -166,7 +166,7 @@ def _main(argv: list, command) -> int:
 
 def _claim_out(args) -> None:
     """Check and lock ``--out`` before any work (writable, not someone else's, not in use)."""
-    if getattr(args, "out", None) is None:
+    if getattr(args, "out", None) is None or getattr(args, "out_is_file", False):
         return
     from ..io.atomic import claim_output
 

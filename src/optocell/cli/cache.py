@@ -5,17 +5,15 @@ from __future__ import annotations
 import time
 
 from ..errors import InputError
+from . import options
 from .common import print_json
 
 
 def register(sub):
-    p = sub.add_parser("cache", help="show (info) or empty (clear) the disk cache of meshes, operators and reduced models")
-    p.add_argument("action", choices=("info", "clear"), help="info: entries and sizes per kind; clear: remove entries")
-    p.add_argument("--kind", action="append", default=None, metavar="KIND",
-                   help="only this kind (mesh, ops, adhq, reduced, ...); repeatable")
-    p.add_argument("--verify", action="store_true", help="info: also read every entry and check its checksum")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=run)
+    options.add_command(sub, "cache", run,
+                        "show (info) or empty (clear) the disk cache of meshes, operators and reduced models",
+                        ("action", {"choices": ("info", "clear"),
+                                    "help": "info: entries and sizes per kind; clear: remove entries"}))
 
 
 def _verify(root, kind: str) -> int:
@@ -33,6 +31,7 @@ def _verify(root, kind: str) -> int:
 def run(args) -> int:
     from .. import cache
 
+    args = options.checked(args)  # --kind, --verify, --json: rows of the table
     root = cache.cache_dir()
     if root is None:
         d = {"cache_dir": None, "enabled": False, "kinds": [], "total_entries": 0, "total_bytes": 0}

@@ -6,25 +6,22 @@ from pathlib import Path
 from typing import Optional
 
 from ..errors import InputError
+from . import options
 
 
 def register(sub):
-    p = sub.add_parser("init", help="write an annotated TOML configuration template")
-    p.add_argument("path", nargs="?", default="optocell.toml", help="file to write (default optocell.toml)")
-    p.add_argument("--for", dest="for_command", choices=("simulate", "static"), default="simulate", help="which command the template is for")
-    p.add_argument("--force", action="store_true", help="overwrite an existing file")
-    p.set_defaults(func=run_init)
-    q = sub.add_parser("validate-config", help="check a TOML file (run config, sweep config or batch conditions map) "
-                                               "without running it; every problem is reported (exit 1 if invalid)")
-    q.add_argument("path", help="TOML file")
-    q.add_argument("--for", dest="for_command", choices=("simulate", "static", "sweep", "conditions"), default=None,
-                   help="what the file is for (default: from its tables: [simulate]/[static], [sweep], [conditions.*])")
-    q.set_defaults(func=run_validate)
+    options.add_command(sub, "init", run_init, "write an annotated TOML configuration template",
+                        ("path", {"nargs": "?", "default": "optocell.toml", "help": "file to write (default optocell.toml)"}))
+    options.add_command(sub, "validate-config", run_validate,
+                        "check a TOML file (run config, sweep config or batch conditions map) without running it; "
+                        "every problem is reported (exit 1 if invalid)", ("path", {"help": "TOML file"}))
 
 
 def run_init(args) -> int:
     from ..io.atomic import write_text
     from ..specs.config import template
+
+    args = options.checked(args)  # --for, --force: rows of the table
 
     p = Path(args.path)
     if p.is_dir():
@@ -61,6 +58,7 @@ def validate_file(path, command: Optional[str] = None) -> tuple[str, int]:
 
 
 def run_validate(args) -> int:
+    args = options.checked(args)
     kind, n = validate_file(args.path, args.for_command)
     what = {"sweep": f"sweep configuration ({n} runs)", "conditions": f"conditions map ({n} conditions)"}
     print(f"{args.path}: valid {what.get(kind, f'[{kind}] configuration ({n} keys set)')}")

@@ -34,8 +34,9 @@ def add_options(parser: argparse.ArgumentParser, command: str) -> None:
         shown = f" (default: {d})" if d is not None else ""
         rng = f" {o.allowed}" if isinstance(o.allowed, str) and o.allowed != "(-inf, inf)" else ""
         choices = f" {{{', '.join(o.choices)}}}" if o.choices else ""
+        more = {"action": "append"} if o.type == "list" else {}  # a repeatable flag
         g.add_argument(o.flag, *o.aliases, dest=o.name, default=None, metavar=o.name.upper(), required=command in o.required,
-                       help=f"{o.help}{choices}{rng}{shown}")
+                       help=f"{o.help}{choices}{rng}{shown}", **more)
 
 
 def add_command(sub, name: str, run, help: str, subject: Optional[tuple] = None, doc: Optional[str] = None,

@@ -23,20 +23,17 @@ _GEOJSON = (".geojson", ".json")
 def register(sub):
     p = sub.add_parser("pattern", help="draw a micropattern with its outline and mesh, or export it as GeoJSON")
     actions = p.add_subparsers(dest="action", metavar="ACTION", parser_class=type(p))
-    show = actions.add_parser("show", help="pattern.png (pattern, outline, mesh) and pattern.json in --out DIR")
-    export = actions.add_parser("export", help="write the pattern as a GeoJSON pattern file (--out FILE.geojson)")
-    for q, out_help, dest in ((show, "output folder", "out"), (export, "output file (.geojson)", "out_file")):
-        q.add_argument("source", metavar="NAME|FILE", help="named pattern, GeoJSON pattern file or mask image")
-        options.add_options(q, "pattern")
-        # export writes one file: not an output folder (the CLI claims --out folders up front)
-        q.add_argument("--out", dest=dest, required=True, help=out_help)
-        q.add_argument("--json", action="store_true", help="print one JSON object")
-        q.set_defaults(func=run)
+    source = ("source", {"metavar": "NAME|FILE", "help": "named pattern, GeoJSON pattern file or mask image"})
+    for action, text in (("show", "pattern.png (pattern, outline, mesh) and pattern.json in --out DIR"),
+                         ("export", "write the pattern as a GeoJSON pattern file (--out FILE.geojson)")):
+        # table rows "pattern show|export"; export's --out is a file, not an output folder to claim
+        q = options.add_command(actions, action, run, text, source, table=f"pattern {action}")
+        q.set_defaults(out_is_file=action == "export")
     p.set_defaults(func=lambda args: (p.print_help(), 1)[1])
 
 
 def _values(args) -> dict:
-    v = options.run_spec(args, "pattern").values()
+    v = options.run_spec(args, options.table_command(args)).values()
     src = args.source
     suffix = Path(src).suffix.lower()
     if suffix in _GEOJSON:
@@ -89,7 +86,7 @@ def run(args) -> int:
     if args.action == "export":
         from ..io.geojson import write_pattern_file
 
-        out = Path(args.out_file)
+        out = Path(args.out)
         if out.is_dir():
             from ..errors import InputError
 

@@ -80,6 +80,7 @@ TYPES = {
     "preset": "a preset name",
     "pattern": "a pattern name",
     "xy": "X,Y in µm (e.g. -3.5,2)",
+    "list": "names, the flag repeated or comma-separated",
 }
 
 MOTOR_NAMES = ("y", "x", "isotropic", "default", "hazard")
@@ -236,6 +237,16 @@ def _convert(o: Option, value, text: bool):
             raise _type_error(o, value) from None
     if t == "motor":
         return motor_value(value, o.name)
+    if t == "list":  # a repeated flag gives a list, TOML a list, a command line also "a,b"
+        items = [value] if isinstance(value, str) else value
+        if not isinstance(items, (list, tuple)) or not all(isinstance(i, str) for i in items):
+            raise _type_error(o, value)
+        out = tuple(x.strip() for i in items for x in i.split(",") if x.strip())
+        bad = [x for x in out if o.choices and x not in o.choices]
+        if bad or not out:
+            raise InputError(f"{o.name}: expects {TYPES[t]}" + (f" of {', '.join(o.choices)}" if o.choices else "")
+                             + f", got {value!r}")
+        return out
     if t == "xy":
         return xy_value(value, o.name, o.choices or ())
     if not isinstance(value, str):
@@ -313,7 +324,7 @@ FIT = ("fit", "batch")
 #: options a batch --conditions map may set per condition
 COND = ("conditions",)
 #: geometry options of ``optocell pattern show|export``
-PAT = ("pattern",)
+PAT = ("pattern show", "pattern export")
 #: unset in fit/batch/conditions: resolved from the preset or the pattern
 FIT_UNSET = (("fit", None), ("batch", None), ("conditions", None))
 #: the subcommands of ``optocell analyze`` (experiment-side analyses, Fig. S1)
@@ -494,7 +505,9 @@ OPTIONS = [
            variants=(variant(ENERGY, allowed=("increase_pJ", "relative_increase", "baseline_pJ", "peak_pJ"),
                              default="increase_pJ", help="per-cell metric compared by ANOVA/Tukey"),)),
     Option("kind", "--kind", "kind", "str", None, ("actin", "adhesion"), "which per-cell analysis to run",
-           (IMAGES,), "analysis", required=(IMAGES,)),
+           (IMAGES, "cache"), "analysis", required=(IMAGES,),
+           variants=(variant("cache", type="list", allowed=None, spec="command",
+                             help="only these kinds of entries (mesh, ops, adhq, reduced, ...); repeatable"),)),
     Option("sigma", "--sigma", "sigma_px", "float", 2.0, "(0, inf)", "actin: structure-tensor window σ [px]",
            (ACTIN, IMAGES), "analysis"),
     Option("weighting", "--weighting", "weighting", "str", "coherence", ("coherence", "none"),
@@ -506,17 +519,26 @@ OPTIONS = [
            "adhesion: intensity subtracted before integrating", (ADHESION, IMAGES), "analysis"),
     # output
     Option("out", "--out", "out", "path", None, None, "output folder (see the command's description for its files)",
-           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo") + ANALYZE, "output",
-           required=("batch", "sweep", SAMPLES), defaults=(("demo", "optocell-demo"),)),
+           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo") + PAT + ANALYZE, "output",
+           required=("batch", "sweep", SAMPLES) + PAT, defaults=(("demo", "optocell-demo"),),
+           variants=(variant("pattern export", help="output file (.geojson); a file, not a folder"),)),
     Option("overwrite", "--overwrite", "overwrite", "bool", False, None,
            "write into an --out folder holding files optocell did not write (they are kept)",
            ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo") + ANALYZE, "output"),
     Option("force", "--force", "force", "bool", False, None,
            "run even if the mesh or image is estimated not to fit in memory",
-           ("static", "simulate", "fit", "batch", "sweep") + ANALYZE[:-1], "output"),
+           ("static", "simulate", "fit", "batch", "sweep", "init") + ANALYZE[:-1], "output",
+           variants=(variant("init", help="overwrite an existing file"),)),
     Option("json", "--json", "json", "bool", False, None, "print the result as one JSON object",
-           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo") + ANALYZE, "output"),
+           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo", "cache") + PAT + ANALYZE, "output"),
     Option("seed", "--seed", "seed", "int", 1, "[0, inf)", "noise seed for the synthetic data", ("demo",), "command"),
+    Option("for_command", "--for", "for_command", "str", "simulate", ("simulate", "static"),
+           "which command the template is for", ("init", "validate-config"), "command",
+           variants=(variant("validate-config", allowed=("simulate", "static", "sweep", "conditions"), default=None,
+                             help="what the file is for (default: from its tables: [simulate]/[static], [sweep], "
+                                  "[conditions.*])"),)),
+    Option("verify", "--verify", "verify", "bool", False, None, "info: also read every entry and check its checksum",
+           ("cache",), "command"),
     Option("fields", "--fields", "fields", "bool", False, None,
            "write displacement/traction/stress fields over time (XDMF)", ("simulate",), "output"),
     Option("fields_every", "--fields-every", "fields_every", "int", 10, "[1, inf)", "with --fields: write every N-th step",
@@ -535,7 +557,8 @@ OPTIONS = [
 ]
 
 #: command-line switches: not config keys, not run inputs
-CLI_ONLY = ("out", "overwrite", "force", "json", "no_plot", "no_progress", "scheduler", "workers")
+CLI_ONLY = ("out", "overwrite", "force", "json", "no_plot", "no_progress", "scheduler", "workers",
+            "for_command", "verify")
 
 BY_NAME = {o.name: o for o in OPTIONS}
 BY_KEY = {o.key: o for o in OPTIONS}
