@@ -329,6 +329,8 @@ def _tag(pattern: Pattern, points, triangles, pa_region, h, key, grading=1.0, re
 
 def _gmsh_triangulate(pattern: Pattern, h: float, pa_region, grading: float = 1.0, msh_path=None,
                       refine: Optional[tuple] = None) -> tuple[np.ndarray, np.ndarray]:
+    """Points (n, 2) and counter-clockwise triangles of ``pattern`` meshed by gmsh (OCC kernel,
+    Frontal-Delaunay, fixed seed), graded away from the boundaries when ``grading`` > 1."""
     import gmsh
 
     with _gmsh_lock:
@@ -342,52 +344,12 @@ def _gmsh_triangulate(pattern: Pattern, h: float, pa_region, grading: float = 1.
             gmsh.option.setNumber("General.Terminal", 0)
             gmsh.option.setNumber("General.Verbosity", 1)
             gmsh.model.add(f"optocell-{pattern.name}")
-            occ = gmsh.model.occ
-            outline = _add_shape(occ, pattern.outline)
-            tools = []
-            if pattern.kind != "disc":
-                tools += [(2, _add_shape(occ, s)) for s in pattern.adhesive_shapes]
-            for seg in pattern.cut_lines:
-                tools.append((1, _add_segment(occ, seg)))
-            if pa_region is not None:
-                tools += _add_pa(occ, pa_region, pattern)
-            if tools:
-                occ.fragment([(2, outline)], tools)
-            occ.synchronize()
-            gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
-            gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 1)
-            hmax, dmin, slope = (h * grading, 1.5 * h, _SLOPE) if refine is None else refine
-            gmsh.option.setNumber("Mesh.MeshSizeMax", hmax)
-            gmsh.option.setNumber("Mesh.MeshSizeMin", 0.25 * h)
-            if grading > 1.0:
-                curves = [tag for dim, tag in gmsh.model.getEntities(1)]
-                sampling = 200
-                if refine is not None:  # sample every curve every ~3 boundary elements (within the band;
-                    # gmsh 4.x ignored the field with denser sampling at r0/l_p = 1000, measured)
-                    longest = max(occ.getMass(1, c) for c in curves)
-                    sampling = int(min(100_000, max(200, longest / (3.0 * h))))
-                fd = gmsh.model.mesh.field.add("Distance")
-                gmsh.model.mesh.field.setNumbers(fd, "CurvesList", curves)
-                gmsh.model.mesh.field.setNumber(fd, "Sampling", sampling)
-                ft = gmsh.model.mesh.field.add("Threshold")
-                gmsh.model.mesh.field.setNumber(ft, "InField", fd)
-                gmsh.model.mesh.field.setNumber(ft, "SizeMin", h)
-                gmsh.model.mesh.field.setNumber(ft, "SizeMax", hmax)
-                gmsh.model.mesh.field.setNumber(ft, "DistMin", dmin)
-                gmsh.model.mesh.field.setNumber(ft, "DistMax", dmin + (hmax - h) / slope)
-                gmsh.model.mesh.field.setAsBackgroundMesh(ft)
-                gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
+            _gmsh_geometry(gmsh.model.occ, pattern, pa_region)
+            _gmsh_sizes(gmsh, h, grading, refine)
             gmsh.option.setNumber("Mesh.Algorithm", 6)  # Frontal-Delaunay
             gmsh.option.setNumber("Mesh.RandomSeed", 1)
             gmsh.model.mesh.generate(2)
-            node_tags, coords, _ = gmsh.model.mesh.getNodes()
-            coords = coords.reshape(-1, 3)[:, :2]
-            etypes, _, enodes = gmsh.model.mesh.getElements(2)
-            tris = []
-            for et, en in zip(etypes, enodes):
-                if et == 2:  # 3-node triangle
-                    tris.append(np.asarray(en, dtype=np.int64).reshape(-1, 3))
-            tri_tags = np.concatenate(tris)
+            node_tags, coords, tri_tags = _gmsh_triangles(gmsh)
             _physical_groups(gmsh, pattern, pa_region)
             if msh_path is not None:
                 gmsh.option.setNumber("Mesh.SaveAll", 0)
@@ -396,6 +358,67 @@ def _gmsh_triangulate(pattern: Pattern, h: float, pa_region, grading: float = 1.
             gmsh.model.remove()
             if not initialized:
                 gmsh.finalize()
+    pts, tri = _inside_triangles(pattern, node_tags, coords, tri_tags)
+    log.info("meshed %s: %d vertices, %d triangles (h = %g µm)", pattern.name, len(pts), len(tri), h)
+    return pts, tri
+
+
+def _gmsh_geometry(occ, pattern: Pattern, pa_region) -> None:
+    """The cell outline fragmented by the adhesive shapes, cut lines and the PA region."""
+    outline = _add_shape(occ, pattern.outline)
+    tools = []
+    if pattern.kind != "disc":
+        tools += [(2, _add_shape(occ, s)) for s in pattern.adhesive_shapes]
+    for seg in pattern.cut_lines:
+        tools.append((1, _add_segment(occ, seg)))
+    if pa_region is not None:
+        tools += _add_pa(occ, pa_region, pattern)
+    if tools:
+        occ.fragment([(2, outline)], tools)
+    occ.synchronize()
+
+
+def _gmsh_sizes(gmsh, h: float, grading: float, refine: Optional[tuple]) -> None:
+    """Element sizes: h at the curves, growing with distance to h·grading (a Threshold field)."""
+    occ = gmsh.model.occ
+    gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
+    gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 1)
+    hmax, dmin, slope = (h * grading, 1.5 * h, _SLOPE) if refine is None else refine
+    gmsh.option.setNumber("Mesh.MeshSizeMax", hmax)
+    gmsh.option.setNumber("Mesh.MeshSizeMin", 0.25 * h)
+    if grading <= 1.0:
+        return
+    curves = [tag for dim, tag in gmsh.model.getEntities(1)]
+    sampling = 200
+    if refine is not None:  # sample every curve every ~3 boundary elements (within the band;
+        # gmsh 4.x ignored the field with denser sampling at r0/l_p = 1000, measured)
+        longest = max(occ.getMass(1, c) for c in curves)
+        sampling = int(min(100_000, max(200, longest / (3.0 * h))))
+    field = gmsh.model.mesh.field
+    fd = field.add("Distance")
+    field.setNumbers(fd, "CurvesList", curves)
+    field.setNumber(fd, "Sampling", sampling)
+    ft = field.add("Threshold")
+    field.setNumber(ft, "InField", fd)
+    field.setNumber(ft, "SizeMin", h)
+    field.setNumber(ft, "SizeMax", hmax)
+    field.setNumber(ft, "DistMin", dmin)
+    field.setNumber(ft, "DistMax", dmin + (hmax - h) / slope)
+    field.setAsBackgroundMesh(ft)
+    gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
+
+
+def _gmsh_triangles(gmsh):
+    """(node tags, node coordinates (n, 2), triangles as node tags (m, 3)) of the 2D mesh."""
+    node_tags, coords, _ = gmsh.model.mesh.getNodes()
+    coords = coords.reshape(-1, 3)[:, :2]
+    etypes, _, enodes = gmsh.model.mesh.getElements(2)
+    tris = [np.asarray(en, dtype=np.int64).reshape(-1, 3) for et, en in zip(etypes, enodes) if et == 2]
+    return node_tags, coords, np.concatenate(tris)  # et 2: 3-node triangles
+
+
+def _inside_triangles(pattern: Pattern, node_tags, coords, tri_tags):
+    """Compact indices, only the triangles inside the cell outline, counter-clockwise."""
     # map gmsh node tags → compact indices, drop nodes not used by triangles (dangling lines)
     order = np.argsort(node_tags)
     sorted_tags = node_tags[order]
@@ -410,11 +433,9 @@ def _gmsh_triangulate(pattern: Pattern, h: float, pa_region, grading: float = 1.
     used2, tri = np.unique(tri, return_inverse=True)
     tri = tri.reshape(-1, 3)
     pts = pts[used2]
-    # counter-clockwise orientation
     p = pts[tri]
     sgn = _cross2(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
     tri[sgn < 0] = tri[sgn < 0][:, [0, 2, 1]]
-    log.info("meshed %s: %d vertices, %d triangles (h = %g µm)", pattern.name, len(pts), len(tri), h)
     return np.ascontiguousarray(pts), np.ascontiguousarray(tri)
 
 

@@ -83,10 +83,10 @@ class Operators:
         """
         from .cache import load_or_build
 
-        return load_or_build("adhq", [_ASSEMBLY_VERSION, _mesh_digest(self.mesh), INTORDER_MASS], self._build_adhesive_quadrature,
+        return load_or_build("adhq", [_ASSEMBLY_VERSION, mesh_digest(self.mesh), INTORDER_MASS], self._build_adhesive_quadrature,
                              encode=lambda pw: {**_sparse_arrays("P", pw[0]), "w": pw[1]},
                              decode=lambda z: (_sparse_from("P", z, (None, self.n_dofs)), z["w"]),
-                             persist=_persistent(self.mesh), describe=f"mesh {self.mesh.key}")
+                             persist=persistent(self.mesh), describe=f"mesh {self.mesh.key}")
 
     def _build_adhesive_quadrature(self):
         b = self.basis_adh
@@ -210,7 +210,7 @@ def assemble(mesh: Mesh, motor: MotorField, pa_motor: Optional[MotorField] = Non
 _ASSEMBLY_VERSION = "1"
 
 
-def _mesh_digest(mesh: Mesh) -> str:
+def mesh_digest(mesh: Mesh) -> str:
     """Hash of the mesh's arrays and tags (the operators' key is the mesh content, not its inputs)."""
     import hashlib
 
@@ -222,7 +222,7 @@ def _mesh_digest(mesh: Mesh) -> str:
     return h.hexdigest()
 
 
-def _persistent(mesh: Mesh, motor: MotorField = None) -> bool:
+def persistent(mesh: Mesh, motor: MotorField = None) -> bool:
     """Only content-keyed inputs go to the disk cache.
 
     Region tensors are content; a pointwise field qualifies when its function computes its own
@@ -278,9 +278,9 @@ def load_or_assemble(mesh: Mesh, motor: MotorField, pa_motor: Optional[MotorFiel
     if pa_motor is motor:
         pa_motor = None
     pa_key = None if pa_motor is None else pa_motor.key()
-    return load_or_build("ops", [_ASSEMBLY_VERSION, _mesh_digest(mesh), motor.key(), pa_key, INTORDER_MASS, INTORDER_STIFF],
+    return load_or_build("ops", [_ASSEMBLY_VERSION, mesh_digest(mesh), motor.key(), pa_key, INTORDER_MASS, INTORDER_STIFF],
                          lambda: assemble(mesh, motor, pa_motor), encode=encode, decode=decode,
-                         persist=_persistent(mesh, motor) and (pa_motor is None or _persistent(mesh, pa_motor)),
+                         persist=persistent(mesh, motor) and (pa_motor is None or persistent(mesh, pa_motor)),
                          describe=f"mesh {mesh.key}, motor {motor.label}"
                                   + ("" if pa_motor is None else f", PA motor {pa_motor.label}"))
 

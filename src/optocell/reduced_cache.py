@@ -52,15 +52,15 @@ def _loads(system, local_pa: bool) -> np.ndarray:
 
 def _key_parts(system, loads: np.ndarray) -> list:
     """Mesh content, motor tensors, model parameters, the load fields themselves, accuracy settings."""
-    from .operators import _mesh_digest
+    from .operators import mesh_digest
 
     ops = system.ops
-    return [_FORMAT, _mesh_digest(ops.mesh), ops.motor.key(), repr(system.model), np.ascontiguousarray(loads),
+    return [_FORMAT, mesh_digest(ops.mesh), ops.motor.key(), repr(system.model), np.ascontiguousarray(loads),
             _r.DEFAULT_RTOL, _r.MAX_BASIS, int(ops.n_dofs)]
 
 
 def _persistent(system) -> bool:
-    from .operators import _persistent as ops_persistent
+    from .operators import persistent as ops_persistent
 
     ops = system.ops
     pa = getattr(ops, "pa_motor", None)
