@@ -129,46 +129,28 @@ def _report(name, stats, record_property):
     return n
 
 
-def test_fuzz_analytic(capsys, record_property):
+#: command-line option fuzzing: (name, base argv, option table, writes an --out folder)
+OPTION_FUZZ = [
+    ("analytic", ["analytic", "--json"], ANALYTIC_OPTS, False),
+    ("static", ["static", "--json", "--mesh-size", "4"], STATIC_OPTS, True),
+    ("simulate", ["simulate", "--json", "--no-progress", "--mesh-size", "4", "--t-start", "-20", "--t-end", "100",
+                  "--area", "500"], SIM_OPTS, True),
+]
+
+
+@pytest.mark.parametrize("name, base, table, with_out", OPTION_FUZZ, ids=[c[0] for c in OPTION_FUZZ])
+def test_fuzz_options(name, base, table, with_out, tmp_path, capsys, record_property):
     stats = {}
 
-    @settings(max_examples=N_EXAMPLES["analytic"], **SETTINGS)
-    @given(_options(ANALYTIC_OPTS))
+    @settings(max_examples=N_EXAMPLES[name], **SETTINGS)
+    @given(_options(table))
     @example({})  # the defaults: a working run is always among the inputs
     def run(opts):
-        check(_argv(["analytic", "--json"], opts), capsys, "analytic", stats)
+        out = tmp_path / f"o{sum(stats.values())}" if with_out else None
+        check(_argv(base, opts), capsys, base[0], stats, out_dir=out)
 
     run()
-    _report("analytic", stats, record_property)
-
-
-def test_fuzz_static(tmp_path, capsys, record_property):
-    stats = {}
-
-    @settings(max_examples=N_EXAMPLES["static"], **SETTINGS)
-    @given(_options(STATIC_OPTS))
-    @example({})  # the defaults: a working run is always among the inputs
-    def run(opts):
-        out = tmp_path / f"o{sum(stats.values())}"
-        check(_argv(["static", "--json", "--mesh-size", "4"], opts), capsys, "static", stats, out_dir=out)
-
-    run()
-    _report("static", stats, record_property)
-
-
-def test_fuzz_simulate(tmp_path, capsys, record_property):
-    stats = {}
-
-    @settings(max_examples=N_EXAMPLES["simulate"], **SETTINGS)
-    @given(_options(SIM_OPTS))
-    @example({})  # the defaults: a working run is always among the inputs
-    def run(opts):
-        base = ["simulate", "--json", "--no-progress", "--mesh-size", "4", "--t-start", "-20", "--t-end", "100",
-                "--area", "500"]
-        check(_argv(base, opts), capsys, "simulate", stats, out_dir=tmp_path / f"o{sum(stats.values())}")
-
-    run()
-    _report("simulate", stats, record_property)
+    _report(name, stats, record_property)
 
 
 # ------------------------------------------------------------------------ CSV contents
