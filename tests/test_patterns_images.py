@@ -44,7 +44,17 @@ def samples(tmp_path_factory):
 def test_sample_masks_write_every_file(tmp_path, samples, capsys, mask, px):
     out, d = _static_out(tmp_path, samples / mask, px, mask)
     capsys.readouterr()
-    assert d["strain_energy_pJ"] > 0 and d["n_dofs"] > 0
+    from optocell import analytic
+    from optocell.imaging import read_image
+
+    # the adhesive area is the mask's pixel count (the outline follows the pixel edges)
+    n_px = np.count_nonzero(read_image(samples / mask) > 0)
+    assert d["adhesive_area_um2"] == pytest.approx(n_px * px * px, rel=5e-3)
+    # the three masks are (pixelated) discs and the motor of a mask is isotropic: U_s is the
+    # closed form of the disc (Eq. 11) of that area, to the staircase of the outline (half a pixel)
+    assert d["motor"] == "isotropic"
+    exact = analytic.strain_energy_pJ(math.sqrt(d["cell_area_um2"] / math.pi), 4.0, 4.0)
+    assert d["strain_energy_pJ"] == pytest.approx(exact, rel=1e-2)
     head = (out / "radial.csv").read_text().splitlines()[0].split(",")
     assert head[:1] == ["r_um"] and "ux_um" in head
 
