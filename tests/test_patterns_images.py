@@ -102,9 +102,14 @@ def test_bad_pattern_file_exit_1_nothing_written(tmp_path, capsys):
     bad.write_text(json.dumps({"type": "FeatureCollection", "features": [{"type": "Feature", "properties": {"role": "adhesive"},
         "geometry": {"type": "Polygon", "coordinates": [[[0, 0], [10, 10], [10, 0], [0, 10], [0, 0]]]}}]}))
     out = tmp_path / "out"
+    from optocell.errors import InputError
     from optocell.specs.build import build_pattern
 
-    with pytest.raises(Exception) as e:
+    with pytest.raises(InputError) as e:
         build_pattern({"pattern_file": str(bad)})
-    assert "pattern_file" in str(e.value)  # the library names the field; the CLI adds the flag
-    assert not out.exists()
+    assert str(e.value).startswith("pattern_file: ")  # the library names the field; the CLI adds the flag
+    code = main(["static", "--pattern-file", str(bad), "--mesh-size", "1.5", "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 1 and len(err) == 1, err
+    assert err[0].startswith("optocell static: error: --pattern-file") and "invalid" in err[0], err
+    assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["bow.geojson"]
