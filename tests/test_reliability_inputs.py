@@ -63,13 +63,23 @@ def test_unreadable_files(tmp_path, capsys):
     bad.write_bytes(b"\xff\xfe[simulate\x00")
     assert main(["validate-config", str(bad)]) == 1
     one_line(capsys, "bad.toml")
-    csv = tmp_path / "u16.csv"
-    rows = "time_s,strain_energy_pJ\n" + "".join(f"{t},{0.3 + 0.001 * t}\n" for t in range(-50, 200, 10))
-    csv.write_bytes(rows.encode("utf-16"))
-    code = main(["analyze", "energy", str(csv), "--pa-time", "0", "--json"])
-    err = capsys.readouterr().err
-    assert "has 1 fields" not in err  # the UTF-16 message of the trial
-    assert code in (0, 1)
+    # a UTF-16 export reads as its UTF-8 twin (the trial said "has 1 fields")
+    rows = "cell_id,condition,time_s,strain_energy_pJ\n" + "".join(
+        f"{c}{k},{c},{t},{(1 + k) * (0.3 + (0.1 if t >= 0 else 0))}\n" for c in ("a", "b") for k in range(2)
+        for t in range(-50, 200, 10))
+    res = {}
+    for enc in ("utf-8", "utf-16"):
+        csv = tmp_path / f"{enc}.csv"
+        csv.write_bytes(rows.encode(enc))
+        code = main(["analyze", "energy", str(csv), "--pa-time", "0", "--json"])
+        out, err = capsys.readouterr()
+        assert code == 0 and "has 1 fields" not in err, (enc, err)
+        res[enc] = json.loads(out)
+    assert res["utf-16"]["cells"] == res["utf-8"]["cells"]
+    cells = {c["cell_id"]: c for c in res["utf-16"]["cells"]}
+    # baseline 0.3 (1 + k) pJ, increase 0.1 (1 + k) pJ: a relative increase of 1/3 for every cell
+    assert cells["b1"]["baseline_pJ"] == pytest.approx(0.6) and cells["b1"]["increase_pJ"] == pytest.approx(0.2)
+    assert all(c["relative_increase"] == pytest.approx(1 / 3) for c in cells.values())
 
 
 # --------------------------------------------------------- item 11: non-finite results
