@@ -83,18 +83,19 @@ def test_unreadable_files(tmp_path, capsys):
 
 
 # --------------------------------------------------------- item 11: non-finite results
-@pytest.mark.parametrize("argv", [
-    ["static", "--motor", "nan", *ST],
-    ["analytic", "--sigma-back", "inf", "--json"],
-    ["static", "--sigma-back", "1e308", *ST],
-    ["static", "--E-c", "1e-300", *ST],
-    ["simulate", "--pa-region", "half:0,inf", *SIM],
+@pytest.mark.parametrize("argv, option", [
+    (["static", "--motor", "nan", *ST], "--motor"),
+    (["analytic", "--sigma-back", "inf", "--json"], "--sigma-back"),
+    (["static", "--sigma-back", "1e308", *ST], "--sigma-back"),
+    (["static", "--E-c", "1e-300", *ST], "--E-c"),
+    (["simulate", "--pa-region", "half:0,inf", *SIM], "--pa-region"),
 ])
-def test_non_finite_results_never_exit_0(argv, capsys, tmp_path):
+def test_non_finite_results_never_exit_0(argv, option, capsys, tmp_path):
     out = tmp_path / "o"
     assert main([*argv, "--out", str(out)]) == 1
-    one_line(capsys)
-    assert not out.exists()
+    line = one_line(capsys, option)
+    assert line.startswith(f"optocell {argv[0]}: error: {option}"), line  # refused as input, naming the flag
+    assert not out.exists() and list(tmp_path.iterdir()) == []
 
 
 def test_every_json_is_strict(tmp_path, capsys):
