@@ -112,7 +112,20 @@ def test_utility_commands_check_their_rows(tmp_path, capsys, monkeypatch):
     assert o.check(["mesh", "ops,reduced"], text=True) == ("mesh", "ops", "reduced")  # repeated and comma-separated
     assert T.lookup("kind", T.IMAGES).check("actin", text=True) == "actin"  # analyze images keeps its choice
     capsys.readouterr()
+    import json
+
+    import numpy as np
+
+    from optocell import cache
+
+    for kind in ("mesh", "ops", "reduced"):  # one entry of each kind in this test's cache
+        cache.load_or_build(kind, ["t"], lambda: {"x": np.zeros(3)})
     assert main(["cache", "info", "--kind", "mesh", "--kind", "ops", "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)  # the repeated --kind: exactly those kinds
+    assert [(k["kind"], k["entries"]) for k in info["kinds"]] == [("mesh", 1), ("ops", 1)]
+    assert info["total_entries"] == 2
+    assert main(["cache", "info", "--kind", "mesh,reduced", "--json"]) == 0  # comma-separated
+    assert [k["kind"] for k in json.loads(capsys.readouterr().out)["kinds"]] == ["mesh", "reduced"]
     # pattern export --out is one file (not an output folder claimed up front)
     out = tmp_path / "h.geojson"
     assert main(["pattern", "export", "h", "--size", "40", "--out", str(out)]) == 0
