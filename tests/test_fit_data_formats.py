@@ -176,6 +176,8 @@ def test_bad_files_one_clear_line(tmp_path):
     m = _bad(tmp_path, "one.csv", "time_s\n0\n60\n")
     assert "single column" in m
     m = _bad(tmp_path, "explicit.csv", "a,b\n1,2\n")
+    assert m.startswith(str(tmp_path / "explicit.csv")) and "columns found: 'a', 'b'" in m
+    assert "choose one with `time_col`" in m and "choose one with `energy_col`" in m  # the way out
     with pytest.raises(InputError, match="`time_col` 'Time' is not a column"):
         read_curve(tmp_path / "explicit.csv", options=ReadOptions(time_col="Time", energy_col="b", energy_unit="pJ"))
     with pytest.raises(InputError, match="^frame_interval:"):
