@@ -44,8 +44,11 @@ def test_specs_are_frozen_hashable_and_content_keyed():
     assert a.geometry.sha256() == GeometrySpec(area=1000.0).sha256()
     c = RunSpec.from_preset("disc1000", "simulate", sigma_back=2.0)
     assert c.sha256() != a.sha256() and c.geometry == a.geometry
-    with pytest.raises(Exception):
+    import dataclasses
+
+    with pytest.raises(dataclasses.FrozenInstanceError):
         a.geometry.area = 5  # frozen
+    assert a.geometry.area == 1000.0
     assert ModelSpec().replace(lp=3.0).lp == 3.0
     with pytest.raises(InputError, match=r"^lp: must be a finite number > 0 µm"):
         ModelSpec().replace(lp=-1.0)
