@@ -8,6 +8,7 @@ import argparse
 import pytest
 
 from optocell.cli import build_parser, main
+from optocell.errors import InputError
 from optocell.specs import table as T
 
 
@@ -43,10 +44,10 @@ def test_variants_change_one_command_only():
     assert T.BY_NAME["model"].check("solid") == "elastic"  # simulate/fit: a constitutive law
     decay_model = T.lookup("model", T.DECAY)
     assert decay_model.check("disc", text=True) == "disc"
-    with pytest.raises(Exception, match=r"^model: must be one of auto, disc, none, got 'kelvin-voigt'"):
+    with pytest.raises(InputError, match=r"^model: must be one of auto, disc, none, got 'kelvin-voigt'"):
         decay_model.check("kelvin-voigt", text=True)
     assert T.lookup("pattern", "static").check("hazard") == "hazard"
-    with pytest.raises(Exception, match=r"^pattern: must be one of disc, square"):
+    with pytest.raises(InputError, match=r"^pattern: must be one of disc, square"):
         T.lookup("pattern", T.DECAY).check("hazard", text=True)
     for cmd in T.ANALYZE:  # every default a command sees passes its own row
         for o in T.options_for(cmd):
@@ -60,9 +61,9 @@ def test_xy_rows():
     o = T.lookup("center", T.DECAY)
     assert o.check("-3.5,2", text=True) == (-3.5, 2.0) and o.check([1, 2]) == (1.0, 2.0)
     assert T.lookup("origin", T.DECAY).check("lower_left", text=True) == "lower_left"
-    with pytest.raises(Exception, match=r"^origin: expects center, lower_left or X,Y in µm"):
+    with pytest.raises(InputError, match=r"^origin: expects center, lower_left or X,Y in µm"):
         T.lookup("origin", T.DECAY).check("middle", text=True)
-    with pytest.raises(Exception, match="must be finite"):
+    with pytest.raises(InputError, match="must be finite"):
         o.check("1,inf", text=True)
 
 
