@@ -83,8 +83,12 @@ def test_ctrl_c_stops_workers_at_once_without_tracebacks(tmp_path):
     finally:
         p.kill()
     assert time.time() - t0 < 10, "Ctrl-C waited for the running tasks"
-    assert err.count("Traceback") <= 1, err  # the parent's own KeyboardInterrupt only, none from workers
-    assert "helper_tasks" not in err.split("KeyboardInterrupt")[0] if "KeyboardInterrupt" in err else True
+    assert p.returncode == -signal.SIGINT, (p.returncode, err)  # the runner died of its own KeyboardInterrupt
+    # exactly the parent's traceback; no worker printed one (its frames are in helper_tasks.py)
+    assert err.count("Traceback") == 1 and "\nKeyboardInterrupt" in err, err
+    frames = [ln for ln in err.splitlines() if ln.lstrip().startswith("File ")]
+    assert frames and not [ln for ln in frames if "helper_tasks" in ln], err
+    assert "Process SpawnProcess" not in err, err
     t1 = time.time()
     while any(_alive(k) for k in kids) and time.time() - t1 < 5:
         time.sleep(0.1)
