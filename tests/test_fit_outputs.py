@@ -69,5 +69,18 @@ def test_rank_per_condition():
 
 
 def test_cell_panel():
-    ax = plot_cell_panel(np.arange(5.0), np.ones(5), np.ones(5), title="c1", bad=True)
+    from matplotlib.colors import to_rgba
+
+    t, data, model = np.arange(5.0), np.array([1.0, 1.2, 1.1, 1.5, 1.4]), np.array([1.0, 1.1, 1.2, 1.4, 1.4])
+    ax = plot_cell_panel(t, data, model, title="c1", bad=True)
     assert ax.get_title() == "c1" and len(ax.lines) == 2
+    (d, m) = ax.lines  # the data as markers, the model as a line, on the same times
+    np.testing.assert_array_equal(d.get_xdata(), t)
+    np.testing.assert_array_equal(d.get_ydata(), data)
+    np.testing.assert_array_equal(m.get_ydata(), model)
+    assert d.get_linestyle() == "None" and m.get_linestyle() == "-"
+    assert ax.title.get_color() == "tab:red"  # a failed or flagged cell stands out on the sheet
+    ok = plot_cell_panel(t, data, None, title="c2", pa_time_s=2.0)  # no model: data only; PA marked
+    assert to_rgba(ok.title.get_color()) == to_rgba("black")
+    assert len(ok.lines) == 2 and list(ok.lines[1].get_xdata()) == [2.0, 2.0]
+    np.testing.assert_array_equal(ok.lines[0].get_ydata(), data)
