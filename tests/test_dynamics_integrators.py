@@ -59,6 +59,8 @@ def test_exact_integrator_is_exact_for_piecewise_linear_stress(disc, law):
     Ub = _energy(disc, law, _ramps, 20.0, "backward-euler")
     if law != "elastic":
         assert np.max(np.abs(Ub - Uc) / Uc) > 1e-3
+    else:  # quasi-static: no memory, both integrators give the static solution at every time
+        np.testing.assert_allclose(Ub, Uc, rtol=1e-12)
 
 
 @pytest.mark.parametrize("law", DYNAMIC)
