@@ -84,6 +84,17 @@ def test_select_headline_is_aic_winner(capsys, lab_files):
     assert "AIC winner" in out
     first = out.splitlines()[0]
     assert "headline" in first and "AIC winner" in first
+    # the data were made with Kelvin-Voigt + double sigmoid: that generating model wins, the
+    # headline and the summary report it, and the requested combination's rank is its row
+    import re
+
+    assert "AIC winner of 9 combinations (--select): kelvin-voigt + double-sigmoid;" in first, first
+    summary = dict(ln.split(None, 1) for ln in out.splitlines()[1:4])
+    assert summary["model"].strip() == "kelvin-voigt" and summary["profile"].strip() == "double-sigmoid"
+    rank = int(re.search(r"requested elastic \+ rectangular ranks (\d) of 9", first).group(1))
+    rows = {int(m.group(1)): m.group(2).split()[:2] for m in re.finditer(r"^\s+(\d)\. (.+)$", out, re.M)}
+    assert sorted(rows) == list(range(1, 10)) and rows[1] == ["kelvin-voigt", "double-sigmoid"]
+    assert rows[rank] == ["elastic", "rectangular"]
 
 
 def test_substrate_option_changes_the_model(capsys, lab_files):
