@@ -30,7 +30,7 @@ from typing import Optional
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, require_positive
 from . import stats
 
 log = logging.getLogger(__name__)
@@ -194,13 +194,7 @@ def resolve_lp(lp_um: Optional[float] = None, decay: Optional[DecayFit] = None) 
     if lp_um is not None and decay is not None:
         raise InputError("lp: give either l_p or a displacement decay profile (decay), not both")
     if lp_um is not None:
-        try:
-            v = float(lp_um)
-        except (TypeError, ValueError):
-            raise InputError(f"lp: expected a number > 0 µm, got {lp_um!r}") from None
-        if not (v > 0 and math.isfinite(v)):
-            raise InputError(f"lp: must be a finite number > 0 µm, got {lp_um!r}")
-        return v, None, "given"
+        return require_positive(lp_um, "lp", "µm"), None, "given"
     if decay is not None:
         return decay.lp_um, decay.lp_stderr_um, f"decay profile ({decay.method})"
     raise InputError("lp: the baseline energy alone cannot fix both l_p and sigma_back (U_s = sigma_back² · "

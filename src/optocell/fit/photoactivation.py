@@ -53,7 +53,7 @@ from typing import Callable, Mapping, Optional
 import numpy as np
 
 from ..activation import NoActivation, PROFILE_NAMES, PulseTrain, Rectangular, make_profile, param_names  # noqa: F401
-from ..errors import InputError
+from ..errors import InputError, require_positive
 from ..laws import LAW_CLASSES
 from . import stats
 
@@ -167,12 +167,7 @@ class Forward:
         self.trace = trace
         self.law = check_law(law)
         t = np.asarray(time_s, dtype=float)
-        try:
-            dt_max = float(dt_max_s)
-        except (TypeError, ValueError):
-            raise InputError(f"dt: expected a number > 0 s, got {dt_max_s!r}") from None
-        if not (dt_max > 0 and math.isfinite(dt_max)):
-            raise InputError(f"dt: simulation step must be a finite number > 0 s, got {dt_max_s!r}")
+        dt_max = require_positive(dt_max_s, "dt", "s")  # the simulation step
         t0, t1 = float(t[0]), float(t[-1])
         n = max(2, int(math.ceil((t1 - t0) / dt_max - 1e-9)) + 1)
         if n > 2_000_000:
