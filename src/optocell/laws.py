@@ -368,17 +368,33 @@ class Elastic(Law):
         return np.einsum("nj,jk,nk->n", T, M, T)
 
 
-class KelvinVoigt(Law):
-    name = "kelvin-voigt"
+class _FirstOrder(Law):
+    """τ K u̇ + B u = -F with B = A (Kelvin-Voigt) or B = M_Y (viscous): one backward-Euler
+    matrix τK + dt B, step u₁ = (τK + dt B)⁻¹ (τK u₀ - dt F)."""
+
+    _tag: ClassVar[str] = ""  # the factorization's cache name
+
+    @staticmethod
+    def _B(A, M_Y):
+        raise NotImplementedError
 
     def step_matrix(self, K, A, M_Y, tau, dt):
-        return (tau * K + dt * A).tocsr(), f"kv dt={dt!r}"
+        return (tau * K + dt * self._B(A, M_Y)).tocsr(), f"{self._tag} dt={dt!r}"
 
     def full_step(self, ctx, u, w, f):
         return ctx.step.solve(ctx.tau * (ctx.K @ u) - ctx.dt * f), None
 
     def residual(self, K, A, M_Y, tau, dt, U1, U0, W0, F):
-        return tau * (K @ (U1 - U0)) + dt * (A @ U1) + dt * F, dt * F
+        return tau * (K @ (U1 - U0)) + dt * (self._B(A, M_Y) @ U1) + dt * F, dt * F
+
+
+class KelvinVoigt(_FirstOrder):
+    name = "kelvin-voigt"
+    _tag = "kv"
+
+    @staticmethod
+    def _B(A, M_Y):
+        return A
 
     def shifts(self, tau, dt):
         return [dt / tau]  # τK + dt A
@@ -387,20 +403,16 @@ class KelvinVoigt(Law):
         return tau * kappa, np.ones_like(kappa), -1.0
 
 
-class Viscous(Law):
+class Viscous(_FirstOrder):
     name = "viscous"
     fluid = True
     fit_excluded = ("a purely viscous layer has no steady state, it keeps contracting under the constant "
                     "background stress, so it cannot hold the steady baseline energy (Section 7)")
+    _tag = "viscous"
 
-    def step_matrix(self, K, A, M_Y, tau, dt):
-        return (tau * K + dt * M_Y).tocsr(), f"viscous dt={dt!r}"
-
-    def full_step(self, ctx, u, w, f):
-        return ctx.step.solve(ctx.tau * (ctx.K @ u) - ctx.dt * f), None
-
-    def residual(self, K, A, M_Y, tau, dt, U1, U0, W0, F):
-        return tau * (K @ (U1 - U0)) + dt * (M_Y @ U1) + dt * F, dt * F
+    @staticmethod
+    def _B(A, M_Y):
+        return M_Y
 
     def shifts(self, tau, dt):
         # τK + dt M_Y = (τ - dt) K + dt A. The fluids creep towards M_Y u = -F (z = -1); that
