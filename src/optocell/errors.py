@@ -125,13 +125,6 @@ def canonical_choice(value, field: str, names, aliases=None) -> str:
     return n
 
 
-def require_choice(value, field: str, choices) -> str:
-    """Check that ``value`` is one of ``choices`` (strings) and return it."""
-    if value not in tuple(choices):
-        raise InputError(f"{field}: must be one of {', '.join(map(str, choices))}, got {value!r}")
-    return value
-
-
 class InputErrors(InputError):
     """Several :class:`InputError` at once (e.g. every problem of a configuration file).
 

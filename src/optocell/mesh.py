@@ -126,12 +126,6 @@ def _cross2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
 
 
-def _cache_dir() -> Optional[Path]:
-    from .cache import cache_dir
-
-    return cache_dir()
-
-
 def _pa_key(pa: Optional[PARegion]) -> str:
     return "none" if pa is None else repr(pa)
 

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -79,22 +79,6 @@ def canonical_tensions(n_loads: int, window: int) -> tuple:
         events += [a, b]
     idx = [np.arange(e, min(e + 24, n)) for e in events] + [np.linspace(1, n - 1, 32).astype(int)]
     return T, np.unique(np.concatenate(idx))
-
-
-@dataclass(eq=False)
-class KrylovBasis:
-    """A-orthonormal Krylov basis of S = A^{-1}K from the load fields, with Ritz modes."""
-
-    V: np.ndarray  # (n, m) A-orthonormal
-    KV: np.ndarray  # K V
-    AV: np.ndarray  # A V
-    loads: np.ndarray  # (n, J) full-space load fields
-    pending: list = field(default_factory=list)  # vectors not yet expanded
-    breakdown: bool = False
-
-    @property
-    def m(self) -> int:
-        return self.V.shape[1]
 
 
 def _a_orthonormalize(w, V, AV, A):
@@ -288,23 +272,6 @@ class ReducedModel:
                 r = f - KV @ y - z * (AV @ y)
             worst = max(worst, float(np.linalg.norm(r) / max(np.linalg.norm(f), 1e-300)))
         return worst
-
-    def ensure(self, shifts) -> None:
-        """Grow the basis until the residual at every shift is below ``rtol``."""
-        for z in shifts:
-            key = round(float(z), 12) if not math.isinf(z) else z
-            if key in self.checked_shifts:
-                continue
-            while True:
-                res = self.residual(z)
-                if res <= self.rtol or self.breakdown or self.m >= MAX_BASIS:
-                    break
-                self._extend(8)
-                self._modes()
-            if res > self.rtol and not self.breakdown:
-                raise ReducedModelError(f"reduced model did not converge (residual {res:.2e} at shift {z:g} with {self.m} modes)")
-            log.debug("reduced model: %d modes, residual %.2e at shift %g", self.m, res, z)
-            self.checked_shifts.add(key)
 
     # -- the basis size of a (law, τ, dt): a function of these inputs only -------------
     def _grow_to(self, size: int) -> None:

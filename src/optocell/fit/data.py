@@ -31,8 +31,6 @@ given, else ``std_pJ/√n`` if both given, else ``std_pJ``; ``None`` without eit
 
 from __future__ import annotations
 
-import csv
-import io
 import logging
 import math
 from dataclasses import dataclass, field
@@ -430,22 +428,6 @@ def _population(t: np.ndarray, u: np.ndarray):
         mean[i], n[i] = x.mean(), x.size
         std[i] = x.std(ddof=1) if x.size > 1 else np.nan
     return mean, std, n
-
-
-def _parse_csv(text: str, label: str) -> tuple[list[str], list[list[str]]]:
-    """Legacy comma-only parser (kept for callers not yet moved to :func:`read_columns`)."""
-    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
-    if not lines:
-        raise InputError(f"{label}: the file is empty (expected a header row and data rows)")
-    rows = [r for r in csv.reader(io.StringIO("\n".join(lines)))]
-    header = [h.strip() for h in rows[0]]
-    body = rows[1:]
-    if not body:
-        raise InputError(f"{label}: the file has a header but no data rows")
-    for i, r in enumerate(body):
-        if len(r) != len(header):
-            raise InputError(f"{label}: data row {i + 2} has {len(r)} fields, the header has {len(header)}")
-    return header, body
 
 
 def write_curve_csv(path, curve: EnergyCurve) -> Path:

@@ -18,7 +18,6 @@ Conventions (used consistently, so that numbers are comparable between models):
 
 from __future__ import annotations
 
-import hashlib
 import logging
 import math
 from typing import Sequence
@@ -126,14 +125,6 @@ def identifiability(names: Sequence[str], x, lower=None, upper=None, stderr=None
             if np.isfinite(c[i, j]) and abs(c[i, j]) > corr_limit:
                 out.append(f"{names[i]}, {names[j]}: correlation {c[i, j]:+.3f} (not separately identifiable)")
     return out
-
-
-def sha256_file(path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
 
 
 from ..io.provenance import software_versions  # noqa: E402,F401  (one implementation, re-exported)
