@@ -340,6 +340,7 @@ def _gmsh_triangulate(pattern: Pattern, h: float, pa_region, grading: float = 1.
                 gmsh.initialize(interruptible=False)
             except TypeError:  # older gmsh
                 gmsh.initialize()
+            _ignore_sigpipe_again()
         try:
             gmsh.option.setNumber("General.Terminal", 0)
             gmsh.option.setNumber("General.Verbosity", 1)
@@ -361,6 +362,18 @@ def _gmsh_triangulate(pattern: Pattern, h: float, pa_region, grading: float = 1.
     pts, tri = _inside_triangles(pattern, node_tags, coords, tri_tags)
     log.info("meshed %s: %d vertices, %d triangles (h = %g µm)", pattern.name, len(pts), len(tri), h)
     return pts, tri
+
+
+def _ignore_sigpipe_again() -> None:
+    """gmsh.initialize resets SIGPIPE to the C default (terminate); Python ignores it so that a
+    write to a closed pipe is a BrokenPipeError the program handles (``optocell ... | head``, a
+    lost figure process). Measured: after gmsh.initialize() a write to a closed pipe killed the
+    process (exit 141) instead of raising."""
+    import signal
+    import threading
+
+    if hasattr(signal, "SIGPIPE") and threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGPIPE, signal.SIG_IGN)
 
 
 def _gmsh_geometry(occ, pattern: Pattern, pa_region) -> None:
