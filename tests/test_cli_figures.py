@@ -44,7 +44,7 @@ def test_a_failing_figure_is_a_runtime_error_in_the_parent():
         with pytest.raises(RuntimeError, match="drawing a figure failed: AttributeError"):
             job.result()
         # the process keeps serving after an error
-        assert fp.submit("optocell.cli.figures:_demo_dict").result() == {"x.png": b""}
+        assert fp.submit("builtins:dict", **{"x.png": b"PNG"}).result() == {"x.png": b"PNG"}
     pid = fp.pid
     with pytest.raises(ChildProcessError):
         os.waitpid(pid, os.WNOHANG)  # reaped by close()
@@ -93,3 +93,44 @@ def test_the_guess_of_prestart(monkeypatch):
             assert len(started) == expect, argv
     finally:
         figures._state.update(fork=False, early=None)
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="needs fork")
+def test_two_large_jobs_in_flight_do_not_deadlock():
+    """A second submit collects the first: 2 MB results and 2 MB jobs (beyond any pipe buffer)."""
+    big = b"x" * 2_000_000
+    with figures.FigureProcess() as fp:
+        if fp.pid is None:
+            pytest.skip("one CPU or fork disabled: no figure process")
+        a = fp.submit("builtins:dict", **{"a.png": big})
+        b = fp.submit("builtins:dict", **{"b.png": big + b"y"})
+        assert b.result() == {"b.png": big + b"y"} and a.result() == {"a.png": big}
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="needs fork")
+def test_a_dead_figure_process_draws_in_this_process(caplog):
+    import signal
+
+    with figures.FigureProcess() as fp:
+        if fp.pid is None:
+            pytest.skip("one CPU or fork disabled: no figure process")
+        os.kill(fp.pid, signal.SIGKILL)
+        os.waitpid(fp.pid, 0)
+        with caplog.at_level("WARNING", logger="optocell.cli.figures"):
+            job = fp.submit("builtins:dict", **{"x.png": b"PNG"})
+            assert job.result() == {"x.png": b"PNG"}  # drawn here, not lost, not an exit 0 without it
+        assert "drawing in this process" in caplog.text
+        assert fp.submit("builtins:dict", **{"y.png": b""}).result() == {"y.png": b""}  # inline from now on
+
+
+def test_meshing_leaves_sigpipe_ignored(tmp_path):
+    """gmsh.initialize resets SIGPIPE to 'terminate'; after optocell meshes, a write to a closed
+    pipe is still a BrokenPipeError (the CLI's `| head` handling and the figure process rely on it)."""
+    code = ("import os\n"
+            "from optocell import patterns\nfrom optocell.mesh import build_mesh\n"
+            "build_mesh(patterns.disc(300), 2.0)\n"
+            "r, w = os.pipe(); os.close(r)\n"
+            "try:\n    os.write(w, b'x')\nexcept BrokenPipeError:\n    print('BrokenPipeError')\n")
+    env = {**os.environ, "OPTOCELL_CACHE_DIR": "off"}
+    r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and r.stdout.strip() == "BrokenPipeError", (r.returncode, r.stderr[-300:])

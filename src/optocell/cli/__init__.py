@@ -88,7 +88,7 @@ def main(argv=None) -> int:
 
 
 #: commands whose command line ends with os._exit once everything is written and flushed
-QUICK_EXIT = ("analytic", "static", "simulate", "fit", "pattern", "config")
+QUICK_EXIT = ("analytic", "static", "simulate", "fit", "pattern", "init", "validate-config", "cache")
 
 
 def _quick_exit(code: int) -> None:

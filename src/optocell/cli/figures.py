@@ -115,14 +115,20 @@ def _child_main(pipe: _Pipe) -> None:
 class FigureProcess:
     """Renders figures in a forked child (see the module docstring); ``inline`` draws here.
 
+    One job is in flight at a time (a second ``submit`` first collects the first: a child
+    blocked writing a large PNG never waits on a parent blocked writing a large job). If the
+    child has died (its pipe is closed), the job is drawn in-process instead, with a warning;
+    an error inside the figure code is a :class:`RuntimeError`.
+
     >>> fp = FigureProcess(inline=True)
-    >>> fp.submit("optocell.cli.figures:_demo_dict").result()
-    {'x.png': b''}
+    >>> fp.submit("builtins:dict", **{"x.png": b"PNG"}).result()
+    {'x.png': b'PNG'}
     """
 
     def __init__(self, inline: bool = False):
         self.pid = None
         self._pipe = None
+        self._pending = None
         if not inline and _enabled():
             self._fork()
 
@@ -150,19 +156,40 @@ class FigureProcess:
 
     def submit(self, target: str, *args, **kwargs) -> "_Job":
         """Start drawing; ``.result()`` of the returned job gives ``{name: PNG bytes}``."""
+        if self._pending is not None:
+            self._pending.result()
+        job = _Job(self, (target, args, kwargs))
+        if self._pipe is not None:
+            try:
+                self._pipe.send((target, args, kwargs))
+            except OSError as exc:  # the child is gone: draw here (the figure is not lost)
+                self._lost(exc)
         if self._pipe is None:
-            return _Job(None, render(target, *args, **kwargs))
-        self._pipe.send((target, args, kwargs))
-        return _Job(self, None)
+            job.draw_here()
+        else:
+            self._pending = job
+        return job
 
-    def _collect(self) -> dict:
-        reply = self._pipe.recv()
-        if reply is None:
-            raise RuntimeError("the figure process ended without drawing the figure")
+    def _collect(self, job: "_Job") -> None:
+        self._pending = None
+        try:
+            reply = self._pipe.recv() if self._pipe is not None else None
+        except OSError as exc:
+            reply = None
+            self._lost(exc)
+        if reply is None:  # the child ended without an answer
+            self._lost("it ended without an answer")
+            job.draw_here()
+            return
         status, value = reply
         if status != "ok":
             raise RuntimeError(f"drawing a figure failed: {value}")
-        return value
+        job.value = value
+
+    def _lost(self, why) -> None:
+        if self._pipe is not None:
+            log.warning("figure process %s lost (%s); drawing in this process", self.pid, why)
+        self.close()
 
     def close(self) -> None:
         """End the child (closing its job pipe) and reap it."""
@@ -188,17 +215,19 @@ class FigureProcess:
 
 
 class _Job:
-    def __init__(self, proc, value):
-        self._proc, self._value = proc, value
+    """One figure job: ``result()`` waits for (or draws) its ``{name: PNG bytes}``."""
+
+    def __init__(self, proc: FigureProcess, task: tuple):
+        self._proc, self._task, self.value = proc, task, None
+
+    def draw_here(self) -> None:
+        target, args, kwargs = self._task
+        self.value = render(target, *args, **kwargs)
 
     def result(self) -> dict:
-        if self._proc is not None:
-            self._value, self._proc = self._proc._collect(), None
-        return self._value
-
-
-def _demo_dict() -> dict:  # for the doctest
-    return {"x.png": b""}
+        if self.value is None:
+            self._proc._collect(self)
+        return self.value
 
 
 #: commands that draw through a figure process
