@@ -121,3 +121,17 @@ def test_no_plots_writes_no_figure_and_skips_matplotlib(tmp_path, cells_csv, cmd
     assert files, "the command wrote nothing"
     assert not [p for p in files if p.suffix == ".png"], files
     assert "matplotlib" not in r["heavy"], r
+    # every data file is still written (only the figures are left out), and the manifest lists them
+    names = {p.relative_to(out).as_posix() for p in files} - {".optocell-manifest.json"}
+    assert names == NO_PLOTS_FILES[cmd], sorted(names)
+    assert set(json.loads((out / ".optocell-manifest.json").read_text())["files"]) == names
+
+
+NO_PLOTS_FILES = {
+    "static": {"fields.xdmf", "mesh.msh", "radial.csv", "summary.json"},
+    "simulate": {"energy.csv", "summary.json"},
+    "fit": {"fit.csv", "fit.json"},
+    "batch": {"batch.json", "cells.csv", "conditions.csv", "cells/cell000.json", "cells/cell001.json",
+              "curves/cell000.csv", "curves/cell001.csv"},
+    "sweep": {"sweep.csv", "sweep.json"},
+}
