@@ -91,7 +91,9 @@ def test_pattern_show_and_export(tmp_path, capsys, h_file):
                           "--out", str(tmp_path / "show")])
     assert sorted(p.name for p in (tmp_path / "show").iterdir() if not p.name.startswith(".")) == ["pattern.json", "pattern.png"]
     assert d["adhesive_area_um2"] == pytest.approx(625.0) and d["mesh_adhesive_area_um2"] == pytest.approx(625.0)
-    assert d["n_triangles"] > 0 and d["n_dofs"] > 0
+    # the mesh shown is the mesh a run uses: the same triangles and P2 unknowns as static's
+    st = run_json(capsys, ["static", "--pattern", "h", "--size", "45", "--arm-width", "5", "--mesh-size", "1.5"])
+    assert (d["n_triangles"], d["n_dofs"]) == (st["n_triangles"], st["n_dofs"]) and d["n_triangles"] > 100
     f = run_json(capsys, ["pattern", "show", str(h_file), "--mesh-size", "1.5", "--out", str(tmp_path / "show2")])
     assert f["adhesive_area_um2"] == pytest.approx(625.0) and f["n_triangles"] == d["n_triangles"]
     e = run_json(capsys, ["pattern", "export", "crossbow", "--area", "1200", "--out", str(tmp_path / "cb.geojson")])
