@@ -93,7 +93,10 @@ def test_memory_limit_and_force(monkeypatch, caplog):
         mesh.build_mesh(patterns.disc(300.0), 2.0, lp_um=4.0)
     with allow_large(), caplog.at_level(logging.WARNING):
         m = mesh.build_mesh(patterns.disc(300.0), 2.0, lp_um=4.0)
-    assert m.n_triangles > 0 and "`force`" in caplog.text
+    assert "`force`" in caplog.text
+    monkeypatch.delenv("OPTOCELL_MEMORY_LIMIT_GB")
+    free = mesh.build_mesh(patterns.disc(300.0), 2.0, lp_um=4.0)  # force builds the very mesh asked for
+    assert m.key == free.key and m.n_triangles == free.n_triangles > 50
 
 
 def test_large_image_refused_before_reading(tmp_path, monkeypatch, capsys):
