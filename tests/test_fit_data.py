@@ -130,9 +130,11 @@ def test_bad_files(tmp_path, text, field):
 
 
 def test_missing_file_and_folder(tmp_path):
-    with pytest.raises(InputError, match="nope.csv: file not found"):
+    import re
+
+    with pytest.raises(InputError, match="^" + re.escape(f"{tmp_path / 'nope.csv'}: file not found") + "$"):
         read_curve(tmp_path / "nope.csv")
-    with pytest.raises(InputError, match="is a folder"):
+    with pytest.raises(InputError, match="^" + re.escape(f"{tmp_path}: is a folder, expected a CSV file") + "$"):
         read_curve(tmp_path)
 
 
