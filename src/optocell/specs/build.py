@@ -19,6 +19,7 @@ from ..mesh import HalfPlane
 from ..motor import MotorField, motor_field
 from ..params import Adhesion, Cell, Model, Substrate
 from ..patterns import Circle, Polygon, make_pattern
+from .fitting import parse_onsets
 
 log = logging.getLogger(__name__)
 
@@ -88,13 +89,8 @@ def build_profile(v: dict):
     if name == "double-sigmoid":
         params["t_rel_s"] = v["t_rel"]
     prof = act.make_profile(name, **params)
-    if v.get("pulse_onsets"):
-        try:
-            onsets = [float(s) for s in str(v["pulse_onsets"]).split(",") if s.strip()]
-        except ValueError:
-            raise InputError(f"pulse_onsets: expected comma-separated numbers [s], got {v['pulse_onsets']!r}") from None
-        if not onsets:
-            raise InputError("pulse_onsets: give at least one onset time [s]")
+    onsets = parse_onsets(v.get("pulse_onsets"))
+    if onsets:  # (finite: a NaN onset used to surface later as a --t0 error)
         prof = act.PulseTrain(tuple(prof.with_onset(t) for t in onsets))
     return prof
 

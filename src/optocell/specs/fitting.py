@@ -193,7 +193,7 @@ def fit_settings(run, decay=None) -> tuple:
                       dt_max_s=float(v["dt"]), free_background=bool(v["free_background"]),
                       absolute_sigma=bool(v["absolute_sigma"]), start=start,
                       pattern_options=pattern_options(v), pa_motor=v.get("pa_motor"), system=_system_values(v),
-                      pulse_onsets_s=_onsets(v.get("pulse_onsets")), drift=str(v.get("baseline_drift") or "none"),
+                      pulse_onsets_s=parse_onsets(v.get("pulse_onsets")), drift=str(v.get("baseline_drift") or "none"),
                       select=bool(v.get("select")),
                       read=tuple((f, v[n]) for n, f in READ_NAMES if v.get(n) is not None))
     if opts.read:
@@ -210,15 +210,24 @@ def _system_values(v: Mapping) -> tuple:
     return tuple((n, v[n]) for n in SYSTEM_NAMES if n in v and v[n] is not None and v[n] != dflt.get(n))
 
 
-def _onsets(text) -> Optional[tuple]:
+def parse_onsets(text) -> Optional[tuple]:
+    """``--pulse-onsets`` text (``"0,400"``) → sorted finite onsets [s]; ``None`` if unset.
+
+    One parser for ``fit``/``batch`` and ``simulate``/sweeps (:func:`.build.build_profile`).
+
+    >>> parse_onsets("400, 0")
+    (0.0, 400.0)
+    """
     if text is None or str(text).strip() == "":
         return None
     try:
         onsets = tuple(sorted(float(s) for s in str(text).split(",") if s.strip()))
     except ValueError:
         raise InputError(f"pulse_onsets: expected comma-separated numbers [s], got {text!r}") from None
-    if not onsets or not all(math.isfinite(o) for o in onsets):
-        raise InputError(f"pulse_onsets: give finite onset times [s], got {text!r}")
+    if not onsets:
+        raise InputError(f"pulse_onsets: give at least one onset time [s], got {text!r}")
+    if not all(math.isfinite(o) for o in onsets):
+        raise InputError(f"pulse_onsets: onset times must be finite numbers [s], got {text!r}")
     return onsets
 
 
