@@ -39,6 +39,10 @@ RULES = [
          "processes"),
     Rule("workers", ("workers", "scheduler"), lambda v: "://" in str(v["scheduler"]),
          "a running Dask scheduler has its own workers; drop --workers (start more workers on the cluster)"),
+    Rule("integrator", ("integrator", "backend"),
+         lambda v: str(v["integrator"]).strip() == "exact" and str(v["backend"]).strip() == "full",
+         "'exact' integrates the modal equations of the reduced model; use --backend auto or reduced, or "
+         "--integrator backward-euler with --backend full"),
 ] + [
     Rule(p, (p, "profile"), _profile_none,
          "has no effect with --profile none (no photoactivation); drop it or choose a profile")
