@@ -179,7 +179,7 @@ class Option:
             return v
         if self.type == "motor" and isinstance(v, float) and not math.isfinite(v):
             raise InputError(f"{self.name}: angle must be finite, got {value!r}")
-        if self.choices and v not in self.choices:
+        if self.choices and self.type != "list" and v not in self.choices:  # (a list: each item checked)
             raise InputError(f"{self.name}: must be one of {', '.join(self.choices)}, got {value!r}")
         return v
 
@@ -244,8 +244,10 @@ def _convert(o: Option, value, text: bool):
         out = tuple(x.strip() for i in items for x in i.split(",") if x.strip())
         bad = [x for x in out if o.choices and x not in o.choices]
         if bad or not out:
-            raise InputError(f"{o.name}: expects {TYPES[t]}" + (f" of {', '.join(o.choices)}" if o.choices else "")
-                             + f", got {value!r}")
+            if o.choices:
+                raise InputError(f"{o.name}: must be one or more of {', '.join(o.choices)} (the flag repeated or "
+                                 f"comma-separated), got {value!r}")
+            raise InputError(f"{o.name}: expects {TYPES[t]}, got {value!r}")
         return out
     if t == "xy":
         return xy_value(value, o.name, o.choices or ())
@@ -331,6 +333,8 @@ FIT_UNSET = (("fit", None), ("batch", None), ("conditions", None))
 DECAY, ENERGY, ACTIN, ADHESION, IMAGES, SAMPLES = ("analyze decay", "analyze energy", "analyze actin",
                                                    "analyze adhesion", "analyze images", "analyze samples")
 ANALYZE = (DECAY, ENERGY, ACTIN, ADHESION, IMAGES, SAMPLES)
+#: the entry kinds of the disk cache (optocell.cache.load_or_build callers; legacy: files of optocell 0.1)
+CACHE_KINDS = ("mesh", "ops", "adhq", "reduced", "legacy")
 
 OPTIONS = [
     # geometry
@@ -506,8 +510,8 @@ OPTIONS = [
                              default="increase_pJ", help="per-cell metric compared by ANOVA/Tukey"),)),
     Option("kind", "--kind", "kind", "str", None, ("actin", "adhesion"), "which per-cell analysis to run",
            (IMAGES, "cache"), "analysis", required=(IMAGES,),
-           variants=(variant("cache", type="list", allowed=None, spec="command",
-                             help="only these kinds of entries (mesh, ops, adhq, reduced, ...); repeatable"),)),
+           variants=(variant("cache", type="list", allowed=CACHE_KINDS, spec="command",
+                             help="only these kinds of entries; repeatable or comma-separated"),)),
     Option("sigma", "--sigma", "sigma_px", "float", 2.0, "(0, inf)", "actin: structure-tensor window σ [px]",
            (ACTIN, IMAGES), "analysis"),
     Option("weighting", "--weighting", "weighting", "str", "coherence", ("coherence", "none"),
