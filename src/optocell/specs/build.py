@@ -10,6 +10,7 @@ from __future__ import annotations
 import logging
 import math
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
@@ -19,7 +20,6 @@ from ..mesh import HalfPlane
 from ..motor import MotorField, motor_field
 from ..params import Adhesion, Cell, Model, Substrate
 from ..patterns import Circle, Polygon, make_pattern
-from .fitting import parse_onsets
 
 log = logging.getLogger(__name__)
 
@@ -77,6 +77,27 @@ def build_pa_motor(v: dict, pattern):
     if spec is None:
         return None
     return motor_field(spec, pattern, "pa_motor")
+
+
+def parse_onsets(text) -> Optional[tuple]:
+    """``--pulse-onsets`` text (``"0,400"``) → sorted finite onsets [s]; ``None`` if unset.
+
+    One parser for ``fit``/``batch`` and ``simulate``/sweeps (:func:`build_profile`).
+
+    >>> parse_onsets("400, 0")
+    (0.0, 400.0)
+    """
+    if text is None or str(text).strip() == "":
+        return None
+    try:
+        onsets = tuple(sorted(float(s) for s in str(text).split(",") if s.strip()))
+    except ValueError:
+        raise InputError(f"pulse_onsets: expected comma-separated numbers [s], got {text!r}") from None
+    if not onsets:
+        raise InputError(f"pulse_onsets: give at least one onset time [s], got {text!r}")
+    if not all(math.isfinite(o) for o in onsets):
+        raise InputError(f"pulse_onsets: onset times must be finite numbers [s], got {text!r}")
+    return onsets
 
 
 def build_profile(v: dict):

@@ -167,6 +167,7 @@ def fit_settings(run, decay=None) -> tuple:
     that gave l_p (if any)."""
     from ..fit import presets
     from ..fit.photoactivation import check_law, check_profile
+    from .build import parse_onsets
 
     v = run.values()
     pat, area = v["pattern"], float(v["area"])
@@ -208,27 +209,6 @@ def _system_values(v: Mapping) -> tuple:
 
     dflt = T.defaults("simulate")
     return tuple((n, v[n]) for n in SYSTEM_NAMES if n in v and v[n] is not None and v[n] != dflt.get(n))
-
-
-def parse_onsets(text) -> Optional[tuple]:
-    """``--pulse-onsets`` text (``"0,400"``) → sorted finite onsets [s]; ``None`` if unset.
-
-    One parser for ``fit``/``batch`` and ``simulate``/sweeps (:func:`.build.build_profile`).
-
-    >>> parse_onsets("400, 0")
-    (0.0, 400.0)
-    """
-    if text is None or str(text).strip() == "":
-        return None
-    try:
-        onsets = tuple(sorted(float(s) for s in str(text).split(",") if s.strip()))
-    except ValueError:
-        raise InputError(f"pulse_onsets: expected comma-separated numbers [s], got {text!r}") from None
-    if not onsets:
-        raise InputError(f"pulse_onsets: give at least one onset time [s], got {text!r}")
-    if not all(math.isfinite(o) for o in onsets):
-        raise InputError(f"pulse_onsets: onset times must be finite numbers [s], got {text!r}")
-    return onsets
 
 
 def fit_system_values(opts: FitOptions) -> dict:
