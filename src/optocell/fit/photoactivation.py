@@ -351,7 +351,7 @@ class PAFit:
     success: bool
     message: str
     nfev: int
-    n_model_evaluations: int
+    n_model_evaluations: int  #: forward-model runs of this fit (+ 1: the forward model's σ_back-only run)
     dt_sim_s: float
     pa_time_s: float
     time_s: np.ndarray = field(repr=False)
@@ -695,6 +695,7 @@ def fit_photoactivation(curve, forward: Forward, profile: str = "double-sigmoid"
     from .drift import Drift, check_drift
 
     t_begin = time.perf_counter()
+    n_evals0 = forward.n_evals  # a Forward serves several fits (selection): count this one's only
     name = check_profile(profile)
     linear = check_drift(drift) == "linear"
     onsets = _check_onsets(pulse_onsets_s, curve)
@@ -738,7 +739,7 @@ def fit_photoactivation(curve, forward: Forward, profile: str = "double-sigmoid"
         correlation_names=(("sigma_back_kPa",) * nb) + tuple(spec.reported) + (("drift_pJ_per_s",) * nd),
         sigma_max_kPa=u["smax"], sigma_max_stderr_kPa=u["smax_se"], statistics=st, bounds=_bounds(prob),
         warnings=warns, success=bool(best.success), message=str(best.message), nfev=nfev,
-        n_model_evaluations=forward.n_evals, dt_sim_s=forward.dt_s, pa_time_s=pa, time_s=forward.time_s,
+        n_model_evaluations=1 + forward.n_evals - n_evals0, dt_sim_s=forward.dt_s, pa_time_s=pa, time_s=forward.time_s,
         data_pJ=curve.strain_energy_pJ, sigma_pJ=curve.sigma_pJ, model_pJ=model, t_grid_s=forward.t_grid,
         model_grid_pJ=U_grid, sigma_act_grid_kPa=forward.sample(u["profile"]), baseline=baseline,
         start={"chosen": best_label, "candidates": [lbl for lbl, _ in starts]}, timing_s=elapsed, drift=dr,
