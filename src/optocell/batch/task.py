@@ -45,13 +45,14 @@ def cell_task(task: dict) -> dict:
     kw = dict(dt_max_s=o["dt_max_s"], lp_um=o["lp_um"], lp_stderr_um=o["lp_stderr_um"], lp_source=o["lp_source"],
               free_background=o["free_background"], absolute_sigma=o["absolute_sigma"], drift=opts.drift,
               pulse_onsets_s=opts.pulse_onsets_s)
-    fit = fit_curve(curve, trace, o["model"], o["profile"], start=o["start"], quiet=True, **kw)
+    forwards: dict = {}  # the fitted law's forward model and baseline, reused by the selection
+    fit = fit_curve(curve, trace, o["model"], o["profile"], start=o["start"], quiet=True, forwards=forwards, **kw)
     res = _result(c, o, fit, curve)
     if opts.select:
         from ..fit.selection import select_models
 
         sel = select_models(curve, trace, starts={o["profile"]: o["start"]} if o["start"] else None,
-                            precomputed=[fit], **kw)
+                            precomputed=[fit], forwards=forwards, **kw)
         res["ranking"] = [{**r, "aic": finite_or_none(r["aic"])} for r in sel.ranking()]
         res["aic_winner"] = f"{sel.best.law} + {sel.best.profile_name}"
     res["fit_time_s"] = time.perf_counter() - t0

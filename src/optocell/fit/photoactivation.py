@@ -795,11 +795,17 @@ def _forward_jacobian(fun, x, lower, upper, scale, rel: float = 1e-6) -> np.ndar
 
 def fit_curve(curve, trace: TraceFn, law: str = "kelvin-voigt", profile: str = "double-sigmoid",
               dt_max_s: float = 1.0, lp_um: Optional[float] = None, lp_stderr_um: Optional[float] = None,
-              lp_source: str = "given", decay=None, drift: str = "none", **kw) -> PAFit:
-    """Baseline + PA fit of one (law, profile) combination with an already built trace."""
+              lp_source: str = "given", decay=None, drift: str = "none", forwards: Optional[dict] = None,
+              **kw) -> PAFit:
+    """Baseline + PA fit of one (law, profile) combination with an already built trace.
+
+    ``forwards``: a dict that receives ``{law: (Forward, BaselineFit)}``, for
+    :func:`~optocell.fit.selection.select_models` (same curve, trace and options) to reuse."""
     from .baseline import fit_baseline
 
     fwd = Forward(trace, law, curve.time_s, dt_max_s)
     base = fit_baseline(curve, fwd, lp_um=lp_um, lp_stderr_um=lp_stderr_um, lp_source=lp_source, decay=decay,
                         drift=drift)
+    if forwards is not None:
+        forwards[fwd.law] = (fwd, base)
     return fit_photoactivation(curve, fwd, profile, baseline=base, drift=drift, **kw)

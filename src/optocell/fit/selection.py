@@ -76,11 +76,13 @@ class Selection:
 def select_models(curve, trace, laws: Sequence[str] = FIT_LAWS, profiles: Sequence[str] = PROFILE_NAMES,
                   dt_max_s: float = 1.0, lp_um=None, lp_stderr_um=None, lp_source: str = "given", decay=None,
                   starts: Optional[dict] = None, precomputed: Optional[Sequence[PAFit]] = None, drift: str = "none",
-                  **kw) -> Selection:
+                  forwards: Optional[dict] = None, **kw) -> Selection:
     """Fit every (law, profile) combination and rank by AIC.
 
     ``starts``: optional ``{profile: {param: value}}`` starting values; ``precomputed``: fits
-    already done for some combinations (reused, not refitted); ``kw`` go to
+    already done for some combinations (reused, not refitted); ``forwards``: ``{law: (Forward,
+    BaselineFit)}`` already built for this curve, trace and options (as filled by
+    :func:`~optocell.fit.photoactivation.fit_curve`), reused instead of built again; ``kw`` go to
     :func:`~optocell.fit.photoactivation.fit_photoactivation`.
     """
     from .baseline import fit_baseline
@@ -91,8 +93,7 @@ def select_models(curve, trace, laws: Sequence[str] = FIT_LAWS, profiles: Sequen
     done = {(f.law, f.profile_name): f for f in (precomputed or [])}
     fits, failed = [], []
     for law in laws:
-        fwd = None
-        base = None
+        fwd, base = (forwards or {}).get(law, (None, None))
         for prof in profiles:
             if (law, prof) in done:
                 fits.append(done[(law, prof)])
