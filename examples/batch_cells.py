@@ -50,7 +50,8 @@ def main(argv=None):
         again = run_batch(out / "cells.csv", out / "fit", opts, conditions_map=cond_map, engine=engine)
         print(f"re-run: {again.cells_fitted} fitted, {again.cells_reused} reused ({again.wall_s:.2f} s)")
         assert again.cells_fitted == 0 and again.cells_reused == len(res.rows)
-    print(f"tables and figure in {out / 'fit'}: cells.csv, conditions.csv, parameters.png, cells/*.json")
+    print(f"tables and figures in {out / 'fit'}: cells.csv, conditions.csv, batch.json, cells/*.json, curves/*.csv, "
+          "contact_sheet.png, parameters.png")
 
 
 if __name__ == "__main__":
