@@ -1,4 +1,4 @@
-"""Fit a strain-energy curve end to end (issue 4), on synthetic data from a paper preset.
+"""Fit a strain-energy curve end to end, on synthetic data from a paper preset.
 
 1. simulate the preset (Table 2 baseline + Table 3 PA parameters) with the full model,
    sample every 10 s with 2 % noise and write it as ``curve.csv`` (time_s, strain_energy_pJ, sem_pJ);
