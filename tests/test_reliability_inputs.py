@@ -63,28 +63,39 @@ def test_unreadable_files(tmp_path, capsys):
     bad.write_bytes(b"\xff\xfe[simulate\x00")
     assert main(["validate-config", str(bad)]) == 1
     one_line(capsys, "bad.toml")
-    csv = tmp_path / "u16.csv"
-    rows = "time_s,strain_energy_pJ\n" + "".join(f"{t},{0.3 + 0.001 * t}\n" for t in range(-50, 200, 10))
-    csv.write_bytes(rows.encode("utf-16"))
-    code = main(["analyze", "energy", str(csv), "--pa-time", "0", "--json"])
-    err = capsys.readouterr().err
-    assert "has 1 fields" not in err  # the UTF-16 message of the trial
-    assert code in (0, 1)
+    # a UTF-16 export reads as its UTF-8 twin (the trial said "has 1 fields")
+    rows = "cell_id,condition,time_s,strain_energy_pJ\n" + "".join(
+        f"{c}{k},{c},{t},{(1 + k) * (0.3 + (0.1 if t >= 0 else 0))}\n" for c in ("a", "b") for k in range(2)
+        for t in range(-50, 200, 10))
+    res = {}
+    for enc in ("utf-8", "utf-16"):
+        csv = tmp_path / f"{enc}.csv"
+        csv.write_bytes(rows.encode(enc))
+        code = main(["analyze", "energy", str(csv), "--pa-time", "0", "--json"])
+        out, err = capsys.readouterr()
+        assert code == 0 and "has 1 fields" not in err, (enc, err)
+        res[enc] = json.loads(out)
+    assert res["utf-16"]["cells"] == res["utf-8"]["cells"]
+    cells = {c["cell_id"]: c for c in res["utf-16"]["cells"]}
+    # baseline 0.3 (1 + k) pJ, increase 0.1 (1 + k) pJ: a relative increase of 1/3 for every cell
+    assert cells["b1"]["baseline_pJ"] == pytest.approx(0.6) and cells["b1"]["increase_pJ"] == pytest.approx(0.2)
+    assert all(c["relative_increase"] == pytest.approx(1 / 3) for c in cells.values())
 
 
 # --------------------------------------------------------- item 11: non-finite results
-@pytest.mark.parametrize("argv", [
-    ["static", "--motor", "nan", *ST],
-    ["analytic", "--sigma-back", "inf", "--json"],
-    ["static", "--sigma-back", "1e308", *ST],
-    ["static", "--E-c", "1e-300", *ST],
-    ["simulate", "--pa-region", "half:0,inf", *SIM],
+@pytest.mark.parametrize("argv, option", [
+    (["static", "--motor", "nan", *ST], "--motor"),
+    (["analytic", "--sigma-back", "inf", "--json"], "--sigma-back"),
+    (["static", "--sigma-back", "1e308", *ST], "--sigma-back"),
+    (["static", "--E-c", "1e-300", *ST], "--E-c"),
+    (["simulate", "--pa-region", "half:0,inf", *SIM], "--pa-region"),
 ])
-def test_non_finite_results_never_exit_0(argv, capsys, tmp_path):
+def test_non_finite_results_never_exit_0(argv, option, capsys, tmp_path):
     out = tmp_path / "o"
     assert main([*argv, "--out", str(out)]) == 1
-    one_line(capsys)
-    assert not out.exists()
+    line = one_line(capsys, option)
+    assert line.startswith(f"optocell {argv[0]}: error: {option}"), line  # refused as input, naming the flag
+    assert not out.exists() and list(tmp_path.iterdir()) == []
 
 
 def test_every_json_is_strict(tmp_path, capsys):
