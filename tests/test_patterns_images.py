@@ -44,7 +44,17 @@ def samples(tmp_path_factory):
 def test_sample_masks_write_every_file(tmp_path, samples, capsys, mask, px):
     out, d = _static_out(tmp_path, samples / mask, px, mask)
     capsys.readouterr()
-    assert d["strain_energy_pJ"] > 0 and d["n_dofs"] > 0
+    from optocell import analytic
+    from optocell.imaging import read_image
+
+    # the adhesive area is the mask's pixel count (the outline follows the pixel edges)
+    n_px = np.count_nonzero(read_image(samples / mask) > 0)
+    assert d["adhesive_area_um2"] == pytest.approx(n_px * px * px, rel=5e-3)
+    # the three masks are (pixelated) discs and the motor of a mask is isotropic: U_s is the
+    # closed form of the disc (Eq. 11) of that area, to the staircase of the outline (half a pixel)
+    assert d["motor"] == "isotropic"
+    exact = analytic.strain_energy_pJ(math.sqrt(d["cell_area_um2"] / math.pi), 4.0, 4.0)
+    assert d["strain_energy_pJ"] == pytest.approx(exact, rel=1e-2)
     head = (out / "radial.csv").read_text().splitlines()[0].split(",")
     assert head[:1] == ["r_um"] and "ux_um" in head
 
@@ -92,9 +102,14 @@ def test_bad_pattern_file_exit_1_nothing_written(tmp_path, capsys):
     bad.write_text(json.dumps({"type": "FeatureCollection", "features": [{"type": "Feature", "properties": {"role": "adhesive"},
         "geometry": {"type": "Polygon", "coordinates": [[[0, 0], [10, 10], [10, 0], [0, 10], [0, 0]]]}}]}))
     out = tmp_path / "out"
+    from optocell.errors import InputError
     from optocell.specs.build import build_pattern
 
-    with pytest.raises(Exception) as e:
+    with pytest.raises(InputError) as e:
         build_pattern({"pattern_file": str(bad)})
-    assert "pattern_file" in str(e.value)  # the library names the field; the CLI adds the flag
-    assert not out.exists()
+    assert str(e.value).startswith("pattern_file: ")  # the library names the field; the CLI adds the flag
+    code = main(["static", "--pattern-file", str(bad), "--mesh-size", "1.5", "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 1 and len(err) == 1, err
+    assert err[0].startswith("optocell static: error: --pattern-file") and "invalid" in err[0], err
+    assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["bow.geojson"]

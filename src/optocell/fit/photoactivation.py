@@ -351,7 +351,7 @@ class PAFit:
     success: bool
     message: str
     nfev: int
-    n_model_evaluations: int
+    n_model_evaluations: int  #: forward-model runs of this fit (+ 1: the forward model's σ_back-only run)
     dt_sim_s: float
     pa_time_s: float
     time_s: np.ndarray = field(repr=False)
@@ -695,6 +695,7 @@ def fit_photoactivation(curve, forward: Forward, profile: str = "double-sigmoid"
     from .drift import Drift, check_drift
 
     t_begin = time.perf_counter()
+    n_evals0 = forward.n_evals  # a Forward serves several fits (selection): count this one's only
     name = check_profile(profile)
     linear = check_drift(drift) == "linear"
     onsets = _check_onsets(pulse_onsets_s, curve)
@@ -738,7 +739,7 @@ def fit_photoactivation(curve, forward: Forward, profile: str = "double-sigmoid"
         correlation_names=(("sigma_back_kPa",) * nb) + tuple(spec.reported) + (("drift_pJ_per_s",) * nd),
         sigma_max_kPa=u["smax"], sigma_max_stderr_kPa=u["smax_se"], statistics=st, bounds=_bounds(prob),
         warnings=warns, success=bool(best.success), message=str(best.message), nfev=nfev,
-        n_model_evaluations=forward.n_evals, dt_sim_s=forward.dt_s, pa_time_s=pa, time_s=forward.time_s,
+        n_model_evaluations=1 + forward.n_evals - n_evals0, dt_sim_s=forward.dt_s, pa_time_s=pa, time_s=forward.time_s,
         data_pJ=curve.strain_energy_pJ, sigma_pJ=curve.sigma_pJ, model_pJ=model, t_grid_s=forward.t_grid,
         model_grid_pJ=U_grid, sigma_act_grid_kPa=forward.sample(u["profile"]), baseline=baseline,
         start={"chosen": best_label, "candidates": [lbl for lbl, _ in starts]}, timing_s=elapsed, drift=dr,
@@ -794,11 +795,17 @@ def _forward_jacobian(fun, x, lower, upper, scale, rel: float = 1e-6) -> np.ndar
 
 def fit_curve(curve, trace: TraceFn, law: str = "kelvin-voigt", profile: str = "double-sigmoid",
               dt_max_s: float = 1.0, lp_um: Optional[float] = None, lp_stderr_um: Optional[float] = None,
-              lp_source: str = "given", decay=None, drift: str = "none", **kw) -> PAFit:
-    """Baseline + PA fit of one (law, profile) combination with an already built trace."""
+              lp_source: str = "given", decay=None, drift: str = "none", forwards: Optional[dict] = None,
+              **kw) -> PAFit:
+    """Baseline + PA fit of one (law, profile) combination with an already built trace.
+
+    ``forwards``: a dict that receives ``{law: (Forward, BaselineFit)}``, for
+    :func:`~optocell.fit.selection.select_models` (same curve, trace and options) to reuse."""
     from .baseline import fit_baseline
 
     fwd = Forward(trace, law, curve.time_s, dt_max_s)
     base = fit_baseline(curve, fwd, lp_um=lp_um, lp_stderr_um=lp_stderr_um, lp_source=lp_source, decay=decay,
                         drift=drift)
+    if forwards is not None:
+        forwards[fwd.law] = (fwd, base)
     return fit_photoactivation(curve, fwd, profile, baseline=base, drift=drift, **kw)
