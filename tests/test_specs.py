@@ -136,9 +136,12 @@ def test_one_row_is_one_option_everywhere(tmp_path, capsys):
     assert T.BY_NAME["note"] in options_for("runs")
     cfg = tmp_path / "c.toml"
     cfg.write_text('[static]\nnote = "dish 3"\nmesh_size_um = 4\narea_um2 = 300\n')
-    assert main(["static", str(cfg), "--json"]) == 0
+    assert main(["static", str(cfg), "--json", "--out", str(tmp_path / "st")]) == 0
+    st = json.loads(capsys.readouterr().out)
+    assert st["inputs"]["note"] == "dish 3" and st["inputs"]["area_um2"] == 300.0  # the config's note, kept
+    assert json.loads((tmp_path / "st" / "summary.json").read_text())["inputs"]["note"] == "dish 3"
     assert main(["simulate", "--note", "cell 7", "--mesh-size", "4", "--area", "300", "--t-end", "5", "--json"]) == 0
     out = capsys.readouterr().out
-    assert json.loads(out[out.index("\n{") + 1:])["inputs"]["note"] == "cell 7"
+    assert json.loads(out)["inputs"]["note"] == "cell 7"
     r = RunSpec.resolve("simulate", {"note": "cell 7"})
     assert r.inputs()["note"] == "cell 7" and json.dumps(r.inputs())

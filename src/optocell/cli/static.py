@@ -47,6 +47,7 @@ def solve_from_values(v: dict):
 def run(args) -> int:
     spec = options.run_spec(args, "static")
     res, d = solve_from_values(spec.values())
+    d["inputs"] = spec.inputs()  # every option with its unit, as simulate records them (incl. --note)
     if spec.output.out:
         from ..io.atomic import staged_dir
 
