@@ -74,6 +74,7 @@ def test_cell_panel():
     t, data, model = np.arange(5.0), np.array([1.0, 1.2, 1.1, 1.5, 1.4]), np.array([1.0, 1.1, 1.2, 1.4, 1.4])
     ax = plot_cell_panel(t, data, model, title="c1", bad=True)
     assert ax.get_title() == "c1" and len(ax.lines) == 2
+    assert (ax.get_xlabel(), ax.get_ylabel()) == ("time [s]", "U_s [pJ]")  # units on every panel
     (d, m) = ax.lines  # the data as markers, the model as a line, on the same times
     np.testing.assert_array_equal(d.get_xdata(), t)
     np.testing.assert_array_equal(d.get_ydata(), data)

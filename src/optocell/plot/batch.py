@@ -207,8 +207,8 @@ def plot_contact_sheet(rows, axes=None, ncols: int = 6, max_cells: int = 120):
         # layout solver's passes over 120 axes took half of the 5-10 s this sheet cost to draw
         W, H = 2.1 * ncols, 1.7 * nrows + 0.4
         fig, axes = new_figure(nrows, ncols, figsize=(W, H), squeeze=False)
-        fig.subplots_adjust(left=0.35 / W, right=1 - 0.1 / W, bottom=0.3 / H, top=1 - 0.5 / H, wspace=0.35,
-                            hspace=0.55)
+        fig.subplots_adjust(left=0.45 / W, right=1 - 0.1 / W, bottom=0.35 / H, top=1 - 0.5 / H, wspace=0.45,
+                            hspace=0.7)
         fig.suptitle("batch fits: data (points) and model (line), strain energy [pJ] vs time [s]", fontsize=8,
                      y=1 - 0.1 / H, va="top")
     flat = np.asarray(axes, dtype=object).ravel()

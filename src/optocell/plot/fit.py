@@ -135,6 +135,8 @@ def plot_cell_panel(time_s, data_pJ, model_pJ, ax=None, title: str = "", bad: bo
     if pa_time_s is not None:
         ax.axvline(pa_time_s, color="0.6", ls=":", lw=0.8)
     ax.set_title(title, fontsize=6, color="tab:red" if bad else "black")
+    ax.set_xlabel("time [s]", fontsize=5, labelpad=1)
+    ax.set_ylabel("U_s [pJ]", fontsize=5, labelpad=1)
     ax.tick_params(labelsize=5)
     return ax
 
