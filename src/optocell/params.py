@@ -53,8 +53,10 @@ class Substrate:
     Examples
     --------
     >>> from optocell import Substrate
-    >>> Substrate(E_s=4.47).Y_s > 0
-    True
+    >>> round(Substrate(E_s=4.47).Y_s, 4)  # Eq. 7, nN/µm³
+    0.3107
+    >>> Substrate(E_s=8.94).Y_s / Substrate(E_s=4.47).Y_s  # linear in E_s
+    2.0
     """
 
     E_s: float = 4.47  #: Young's modulus of the substrate [kPa]

@@ -105,11 +105,8 @@ class TimeCourse:
 
     Examples
     --------
-    See :func:`simulate`; ``TimeCourse.summary()`` holds the numbers ``optocell simulate`` prints.
-
-    >>> from optocell import TimeCourse
-    >>> "strain_energy_pJ" in TimeCourse.__dataclass_fields__
-    True
+    See :func:`simulate` (a run checked against the static solution); ``TimeCourse.summary()``
+    holds the numbers ``optocell simulate`` prints.
     """
 
     time_s: np.ndarray
@@ -161,7 +158,10 @@ def simulate(*args, **kw) -> "TimeCourse":
     >>> s = build_system(disc(300.0), Model(lp=4.0), "y", mesh_size_um=3.0)
     >>> tc = simulate(s, Protocol(3.0, DoubleSigmoid(1.8, 79, 416, 33, 60), "kelvin-voigt", -50.0, 600.0, 1.0))
     >>> d = tc.summary()
-    >>> d["peak_strain_energy_pJ"] > d["baseline_strain_energy_pJ"] > 0
+    >>> from optocell import solve_static  # the baseline is the static equilibrium at σ_back
+    >>> abs(d["baseline_strain_energy_pJ"] / solve_static(s, 3.0).strain_energy_pJ - 1) < 1e-12
+    True
+    >>> d["peak_strain_energy_pJ"] > d["baseline_strain_energy_pJ"]
     True
     """
     from .linalg import single_thread_blas
@@ -283,9 +283,9 @@ def energy_trace(system: System, law: str, t_grid_s, sigma_back_kPa: float, sigm
     >>> from optocell import Model, build_system, disc, energy_trace
     >>> s = build_system(disc(300.0), Model(lp=4.0), "y", mesh_size_um=3.0)
     >>> t = np.arange(-10.0, 100.0, 1.0)
-    >>> U = energy_trace(s, "kelvin-voigt", t, 3.0, np.where(t >= 0, 1.0, 0.0))
-    >>> bool(U[-1] > U[0])
-    True
+    >>> U = energy_trace(s, "elastic", t, 3.0, np.where(t >= 0, 1.0, 0.0))
+    >>> round(float(U[-1] / U[0]), 9)  # elastic: U_s ∝ σ², (3 + 1)² / 3² after the step
+    1.777777778
     """
     t = np.asarray(t_grid_s, dtype=float)
     law = canonical_law(law)

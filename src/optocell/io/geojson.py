@@ -145,10 +145,6 @@ def write_pattern_file(pattern, path) -> Path:
     Examples
     --------
     See :func:`read_pattern_file` (a round trip through a temporary folder).
-
-    >>> from optocell import write_pattern_file
-    >>> callable(write_pattern_file)
-    True
     """
     from .atomic import write_text
 
