@@ -10,6 +10,7 @@ from __future__ import annotations
 import logging
 import math
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
@@ -78,6 +79,27 @@ def build_pa_motor(v: dict, pattern):
     return motor_field(spec, pattern, "pa_motor")
 
 
+def parse_onsets(text) -> Optional[tuple]:
+    """``--pulse-onsets`` text (``"0,400"``) → sorted finite onsets [s]; ``None`` if unset.
+
+    One parser for ``fit``/``batch`` and ``simulate``/sweeps (:func:`build_profile`).
+
+    >>> parse_onsets("400, 0")
+    (0.0, 400.0)
+    """
+    if text is None or str(text).strip() == "":
+        return None
+    try:
+        onsets = tuple(sorted(float(s) for s in str(text).split(",") if s.strip()))
+    except ValueError:
+        raise InputError(f"pulse_onsets: expected comma-separated numbers [s], got {text!r}") from None
+    if not onsets:
+        raise InputError(f"pulse_onsets: give at least one onset time [s], got {text!r}")
+    if not all(math.isfinite(o) for o in onsets):
+        raise InputError(f"pulse_onsets: onset times must be finite numbers [s], got {text!r}")
+    return onsets
+
+
 def build_profile(v: dict):
     name = v["profile"]
     if name == "none":
@@ -88,13 +110,8 @@ def build_profile(v: dict):
     if name == "double-sigmoid":
         params["t_rel_s"] = v["t_rel"]
     prof = act.make_profile(name, **params)
-    if v.get("pulse_onsets"):
-        try:
-            onsets = [float(s) for s in str(v["pulse_onsets"]).split(",") if s.strip()]
-        except ValueError:
-            raise InputError(f"pulse_onsets: expected comma-separated numbers [s], got {v['pulse_onsets']!r}") from None
-        if not onsets:
-            raise InputError("pulse_onsets: give at least one onset time [s]")
+    onsets = parse_onsets(v.get("pulse_onsets"))
+    if onsets:  # (finite: a NaN onset used to surface later as a --t0 error)
         prof = act.PulseTrain(tuple(prof.with_onset(t) for t in onsets))
     return prof
 
