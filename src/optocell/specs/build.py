@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import logging
 import math
+import warnings
 from pathlib import Path
 from typing import Optional
 
@@ -136,9 +137,11 @@ def build_pa_region(v: dict):
         if kind == "polygon":
             if not Path(rest).is_file():  # (np.loadtxt would read /dev/zero forever)
                 raise ValueError
-            pts = np.loadtxt(rest, delimiter=",", ndmin=2)
-            if pts.shape[1] != 2 or not np.all(np.isfinite(pts)):
-                raise ValueError
+            with warnings.catch_warnings():  # an empty file: numpy warns (an extra stderr line), then size 0
+                warnings.simplefilter("ignore")
+                pts = np.loadtxt(rest, delimiter=",", ndmin=2)
+            if pts.shape[0] < 3 or pts.shape[1] != 2 or not np.all(np.isfinite(pts)):
+                raise ValueError  # (fewer than 3 vertices: no polygon)
             return Polygon(tuple(map(tuple, pts)))
     except (ValueError, OSError):
         pass
