@@ -96,7 +96,12 @@ def run(args) -> int:
 
             raise InputError(f"--out: the pattern file must end in .geojson, got {out.name!r}")
         d = describe(pattern)
-        write_pattern_file(pattern, out)
+        try:
+            write_pattern_file(pattern, out)
+        except OSError as exc:  # an input error: the path given cannot hold the file (was exit 2, no option)
+            from ..errors import InputError
+
+            raise InputError(f"--out: cannot write {out} ({exc.strerror or exc})") from None
         d["file"] = str(out)
     else:
         from ..io.atomic import staged_dir, write_json
