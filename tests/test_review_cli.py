@@ -161,3 +161,25 @@ def test_cache_kind_list_forms(tmp_path, monkeypatch, capsys):
     assert [k["kind"] for k in d["kinds"]] == ["mesh", "reduced"] and d["total_bytes"] == 10
     assert main(["cache", "clear", "--kind", "ops", "--kind", "mesh"]) == 0
     assert sorted(p.name for p in cache.iterdir() if any(p.iterdir())) == ["reduced"]
+
+
+@pytest.mark.filterwarnings("error")  # numpy's "input contained no data" warning was a second stderr line
+@pytest.mark.parametrize("content", ["", "1,2\n3,4\n"])
+def test_pa_region_polygon_file_without_a_polygon(content, data_csv, tmp_path, capsys):
+    poly = tmp_path / "poly.csv"
+    poly.write_text(content)
+    out = tmp_path / "out"
+    assert main(["fit", str(data_csv), "--lp", "4", "--pa-region", f"polygon:{poly}", "--out", str(out)]) == 1
+    assert capsys.readouterr().err.splitlines() == [
+        "optocell fit: error: --pa-region (pa_region): expected disc:CX,CY,R (R > 0) | half:ANGLE_DEG,OFFSET | "
+        f"polygon:FILE.csv with finite numbers [µm, degrees], got 'polygon:{poly}'"]
+    assert not out.exists()
+
+
+def test_pattern_export_to_an_impossible_path_is_an_input_error(tmp_path, capsys):
+    blocker = tmp_path / "afile"
+    blocker.write_text("keep")
+    assert main(["pattern", "export", "disc", "--out", str(blocker / "x.geojson")]) == 1  # was exit 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith(f"optocell pattern: error: --out: cannot write {blocker / 'x.geojson'} (")
+    assert blocker.read_text() == "keep"
