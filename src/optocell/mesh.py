@@ -157,20 +157,18 @@ def _build_cached(pattern: Pattern, h: float, pa_region: Optional[PARegion], gra
                   refine: Optional[tuple] = None) -> Mesh:
     from .cache import load_or_build
 
-    parts = [_MESHER_VERSION, _gmsh_version(), pattern.key(), h, _pa_key(pa_region), grading,
-             "none" if refine is None else repr(refine)]
-    key = hashlib.sha256(
-        (f"{_MESHER_VERSION}|{parts[1]}|{pattern.key()}|{h!r}|{_pa_key(pa_region)}|{grading!r}"
-         + ("" if refine is None else f"|{refine!r}")).encode()
-    ).hexdigest()[:20]
+    pkey, pa, ref = pattern.key(), _pa_key(pa_region), "none" if refine is None else repr(refine)
+    parts = [_MESHER_VERSION, _gmsh_version(), pkey, h, pa, grading, ref]  # the disk-cache key
+    ident = [_MESHER_VERSION, parts[1], pkey, repr(h), pa, repr(grading)] + ([] if refine is None else [ref])
+    key = hashlib.sha256("|".join(ident).encode()).hexdigest()[:20]  # Mesh.key: the same inputs
 
     def build() -> dict:
         points, triangles = _gmsh_triangulate(pattern, h, pa_region, grading, refine=refine)
         return {"points": points, "triangles": triangles}
 
     z = load_or_build("mesh", parts, build, decode=_mesh_arrays_ok,
-                      describe=f"{pattern.name} h={h:g} um grading={grading:g} pa={_pa_key(pa_region)}"
-                               + ("" if refine is None else f" refine={refine!r}"))
+                      describe=f"{pattern.name} h={h:g} um grading={grading:g} pa={pa}"
+                               + ("" if refine is None else f" refine={ref}"))
     return _tag(pattern, z["points"], z["triangles"], pa_region, h, key, grading, refine)
 
 
