@@ -51,12 +51,13 @@ def _loads(system, local_pa: bool) -> np.ndarray:
 
 
 def _key_parts(system, loads: np.ndarray) -> list:
-    """Mesh content, motor tensors, model parameters, the load fields themselves, accuracy settings."""
+    """Mesh content, motor tensors, model parameters, the load fields themselves, accuracy settings
+    (tolerance, basis cap and the ladder of basis sizes the stored trusted sizes were chosen from)."""
     from .operators import mesh_digest
 
     ops = system.ops
     return [_FORMAT, mesh_digest(ops.mesh), ops.motor.key(), repr(system.model), np.ascontiguousarray(loads),
-            _r.DEFAULT_RTOL, _r.MAX_BASIS, int(ops.n_dofs)]
+            _r.DEFAULT_RTOL, _r.MAX_BASIS, int(ops.n_dofs), _r.LADDER]
 
 
 def _persistent(system) -> bool:
