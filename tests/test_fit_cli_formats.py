@@ -173,3 +173,20 @@ def test_drift_option_on_the_command_line(capsys, lab_files):
     assert d["model"] == "linear" and abs(d["slope_pJ_per_s"]) <= 3 * d["stderr_pJ_per_s"]  # the data do not drift
     code, out, err = _run(capsys, ["fit", str(lab_files / "plain.csv"), *BASE, "--baseline-drift", "quadratic"])
     assert code == 1 and "--baseline-drift" in err and len(err.strip().splitlines()) == 1
+
+
+def test_fit_select_builds_each_laws_forward_model_once(capsys, lab_files, monkeypatch):
+    """`fit --select`: the fitted law's forward model is reused by the selection (one build per law)."""
+    from optocell.fit import photoactivation as pa
+
+    made = []
+    init = pa.Forward.__init__
+
+    def counted(self, *a, **k):
+        made.append(a[1] if len(a) > 1 else k.get("law"))
+        init(self, *a, **k)
+
+    monkeypatch.setattr(pa.Forward, "__init__", counted)
+    code, out, err = _run(capsys, ["fit", str(lab_files / "plain.csv"), *BASE, "--select", "--dt", "10", "--json"])
+    assert code == 0, err
+    assert sorted(made) == sorted(pa.FIT_LAWS) and len(json.loads(out)["ranking"]) == 9

@@ -70,13 +70,14 @@ def _run(args, spec, out, figures) -> int:
     kw = dict(dt_max_s=opts.dt_max_s, lp_um=opts.lp_um, lp_stderr_um=opts.lp_stderr_um, lp_source=opts.lp_source,
               decay=decay, free_background=opts.free_background, absolute_sigma=opts.absolute_sigma,
               drift=opts.drift, pulse_onsets_s=opts.pulse_onsets_s)
-    fit = fit_curve(curve, trace, opts.model, opts.profile, start=opts.start_dict, **kw)
+    forwards: dict = {}  # the fitted law's forward model and baseline, reused by --select
+    fit = fit_curve(curve, trace, opts.model, opts.profile, start=opts.start_dict, forwards=forwards, **kw)
     selection = None
     if spec.fit.select:
         from ..fit.selection import select_models
 
         starts = {opts.profile: opts.start_dict} if opts.start else None
-        selection = select_models(curve, trace, starts=starts, precomputed=[fit], **kw)
+        selection = select_models(curve, trace, starts=starts, precomputed=[fit], forwards=forwards, **kw)
 
     job = None  # the figures are drawn while the rest is assembled
     if out is not None and not spec.output.no_plot:
