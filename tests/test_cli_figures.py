@@ -134,3 +134,13 @@ def test_meshing_leaves_sigpipe_ignored(tmp_path):
     env = {**os.environ, "OPTOCELL_CACHE_DIR": "off"}
     r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and r.stdout.strip() == "BrokenPipeError", (r.returncode, r.stderr[-300:])
+
+
+@pytest.mark.parametrize("value, on", [("0", False), ("off", False), ("No", False), ("1", True), ("yes", True),
+                                       ("", True), ("bogus", True)])
+def test_figure_process_switch(monkeypatch, caplog, value, on):
+    monkeypatch.setenv("OPTOCELL_FIGURE_PROCESS", value)
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1}, raising=False)
+    with caplog.at_level("WARNING", logger="optocell.cli.figures"):
+        assert figures._enabled() is (on and hasattr(os, "fork"))
+    assert ("neither of" in caplog.text) is (value == "bogus")  # a typo is said, not silently taken

@@ -33,8 +33,9 @@ from .shapes import AnnularSector, Circle, Pattern, Polygon, Segment
 
 log = logging.getLogger(__name__)
 
-#: default element size at boundaries [µm]: with the default grading, U_s within ~2e-4 and u_r(r)
-#: within ~6e-4 (of max|u|) of the analytic disc (1000 µm², l_p 4 µm), 6.8k DOFs
+#: default element size at boundaries [µm]: with the default grading, U_s within 1.5e-4 and u_r(r)
+#: within 4.9e-4 (of max|u|) of the analytic disc (1000 µm², l_p 4 µm; measured by
+#: tests/test_core_fe_disc.py), 6.8k DOFs
 DEFAULT_MESH_SIZE_UM = 0.7
 _MESHER_VERSION = "3"
 #: version of the mesher's output (part of every mesh and result cache key)

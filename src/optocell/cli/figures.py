@@ -1,7 +1,8 @@
 """Figures drawn beside the computation: a forked child imports matplotlib while the command works.
 
-In a warm ``optocell simulate ... --out`` importing matplotlib (~0.3 s) and drawing the PNG
-(~0.15 s) took as long as everything else together (benchmarks/README.md). On a machine with
+In a warm ``optocell simulate ... --out`` importing matplotlib (0.31 s, measured in-process on
+2026-12-15 after numpy) and drawing energy.png (0.15 s with tight_layout, 0.10 s on the fixed
+margins it has now) took as long as everything else together (benchmarks/README.md). On a machine with
 two or more cores this module runs that part in a child process started (``os.fork``) when
 the command starts: the child imports matplotlib and optocell's plot modules while the parent
 imports scipy, loads the cache and computes; the parent then sends the data of a figure
@@ -51,9 +52,16 @@ def render(target: str, *args, dpi: int = 130, **kwargs) -> dict:
     return {name: png_bytes(result, dpi=dpi)}
 
 
+_OFF, _ON = ("0", "no", "false", "off"), ("", "1", "yes", "true", "on")
+
+
 def _enabled() -> bool:
-    if os.environ.get("OPTOCELL_FIGURE_PROCESS", "1").strip() in ("0", "no", "false", "off"):
+    value = os.environ.get("OPTOCELL_FIGURE_PROCESS", "1").strip().lower()
+    if value in _OFF:
         return False
+    if value not in _ON:
+        log.warning("OPTOCELL_FIGURE_PROCESS=%r is neither of %s nor of %s; using a figure process",
+                    value, "/".join(_ON[1:]), "/".join(_OFF))
     if not hasattr(os, "fork") or sys.platform == "win32":
         return False
     try:
