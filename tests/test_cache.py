@@ -257,14 +257,14 @@ def test_cli_info_and_clear(cdir, capsys):
     assert d["cache_dir"] == str(cdir) and d["total_entries"] == 4
     assert kinds["mesh"]["entries"] == 2 and kinds["mesh"]["bad_entries"] == 1 and kinds["ops"]["bad_entries"] == 0
     assert kinds["legacy"]["entries"] == 1
-    assert d["total_bytes"] == sum(p.stat().st_size for p in cdir.rglob("*") if p.is_file())
+    assert d["total_bytes"] == sum(p.stat().st_size for p in cdir.rglob("*") if p.is_file() and p.name != cache.MARKER)
     rc, out = _cli(["cache", "info"], capsys)
     assert rc == 0 and "mesh" in out.out and "total" in out.out
     rc, out = _cli(["cache", "clear", "--kind", "ops", "--json"], capsys)
     assert rc == 0 and json.loads(out.out)["removed_entries"] == 1 and not (cdir / "ops").exists()
     rc, out = _cli(["cache", "clear"], capsys)
     assert rc == 0 and "removed 3 entries" in out.out
-    assert not any(p.is_file() for p in cdir.rglob("*"))
+    assert [p.name for p in cdir.rglob("*")] == [cache.MARKER]  # only the marker is left
     rc, out = _cli(["cache", "info"], capsys)
     assert "empty" in out.out
 

@@ -21,6 +21,8 @@ def _verify(root, kind: str) -> int:
 
     bad = 0
     for f in sorted((root / kind).glob("*.npz")):
+        if not cache._ENTRY.fullmatch(f.name) or not cache._has_header(f):
+            continue  # not one of the cache's entries
         try:
             cache.read_entry(f, kind, f.stem)
         except cache.CacheEntryError:
@@ -40,6 +42,7 @@ def run(args) -> int:
         else:
             print("disk cache disabled (OPTOCELL_CACHE_DIR=off)")
         return 0
+    cache.check_root(root, create=False)  # a folder that is not a cache: refused, nothing listed or removed
     if args.action == "clear":
         if args.verify:
             raise InputError("--verify: only with 'optocell cache info'")
