@@ -104,7 +104,7 @@ def test_simulate_fields_then_simulate_drops_fields_xdmf(tmp_path):
     out = tmp_path / "sim"
     assert main([*SIM, "--fields", "--out", str(out)]) == 0
     assert "fields.xdmf" in files(out)
-    assert main([*SIM, "--out", str(out)]) == 0
+    assert main([*SIM, "--out", str(out), "--overwrite"]) == 0
     assert files(out) == {"energy.csv", "energy.png", "summary.json", MANIFEST}
     man = json.loads((out / MANIFEST).read_text())
     assert man["command"] == "simulate" and man["complete"] and sorted(man["files"]) == man["files"]
@@ -112,10 +112,13 @@ def test_simulate_fields_then_simulate_drops_fields_xdmf(tmp_path):
     assert no_hidden_leftovers(tmp_path) == []
 
 
-def test_other_command_replaces_the_folder_as_a_whole(tmp_path):
+def test_other_command_replaces_the_folder_as_a_whole(tmp_path, capsys):
     out = tmp_path / "o"
     assert main([*SIM, "--out", str(out)]) == 0
-    assert main([*ANALYTIC, "--out", str(out)]) == 0
+    capsys.readouterr()
+    assert main([*ANALYTIC, "--out", str(out)]) == 1  # issue 19 item 4: kept unless --overwrite
+    assert "earlier `optocell simulate` run" in one_error_line(capsys) and "summary.json" in files(out)
+    assert main([*ANALYTIC, "--out", str(out), "--overwrite"]) == 0
     assert files(out) == {"analytic.json", "profile.csv", "fig1.png", MANIFEST}
 
 
@@ -130,6 +133,7 @@ def test_foreign_folder_refused_and_untouched(tmp_path, capsys):
     out2 = tmp_path / "o2"
     assert main([*ANALYTIC, "--out", str(out2)]) == 0
     (out2 / "extra.csv").write_text("x")
+    capsys.readouterr()
     assert main([*ANALYTIC, "--out", str(out2)]) == 1
     assert "extra.csv" in one_error_line(capsys)
 
@@ -162,7 +166,7 @@ def test_disk_full_during_plot_leaves_previous_output(tmp_path, monkeypatch, cap
     import optocell.plot.common
 
     monkeypatch.setattr(optocell.plot.common, "save", _disk_full)
-    assert main([*ANALYTIC, "--sigma-back", "5", "--out", str(out)]) == 2
+    assert main([*ANALYTIC, "--sigma-back", "5", "--out", str(out), "--overwrite"]) == 2
     assert "No space left" in capsys.readouterr().err
     assert {f: (out / f).read_bytes() for f in files(out)} == before
     assert no_hidden_leftovers(tmp_path) == []
@@ -185,7 +189,7 @@ def test_target_name_taken_by_a_folder(tmp_path):
     assert main([*SIM, "--out", str(out)]) == 0
     (out / "summary.json").unlink()
     (out / "summary.json").mkdir()  # listed in the manifest, now a folder: replaced as a whole
-    assert main([*SIM, "--out", str(out)]) == 0
+    assert main([*SIM, "--out", str(out), "--overwrite"]) == 0
     assert (out / "summary.json").is_file()
     # a file where the folder should be: refused before any work
     f = tmp_path / "file"
@@ -293,7 +297,7 @@ def test_disk_full_in_fit_and_sweep_leaves_the_previous_folder(tmp_path, monkeyp
     before = {f: (out / f).read_bytes() for f in files(out)}
     assert len(before) >= 3
     monkeypatch.setattr(atomic, writer, _disk_full)
-    assert main([*argv, "--out", str(out)]) == 2
+    assert main([*argv, "--out", str(out), "--overwrite"]) == 2
     assert "No space left" in capsys.readouterr().err
     assert {f: (out / f).read_bytes() for f in files(out)} == before
     assert no_hidden_leftovers(tmp_path) == []

@@ -122,13 +122,13 @@ def test_simulate_fields_kill_9_and_rerun(tmp_path):
         assert (out / name).read_bytes() == (ref / name).read_bytes(), name
     # killed while replacing a complete folder: the previous contents stay whole
     before = {f: (out / f).read_bytes() for f in files(out)}
-    _kill_while_publishing(["simulate", *SIM_OPTS, "--sigma-back", "3"], out)
+    _kill_while_publishing(["simulate", *SIM_OPTS, "--sigma-back", "3", "--overwrite"], out)
     now = {f: (out / f).read_bytes() for f in files(out)}
     if now != before:  # the kill came after the one rename: then it is the new run, whole
         man = json.loads(now[MANIFEST])
         assert set(man["files"]) == set(now) - {MANIFEST}
         assert json.loads(now["summary.json"])["inputs"]["sigma_back_kPa"] == 3.0
-    r = optocell("simulate", *SIM_OPTS, "--out", str(out))
+    r = optocell("simulate", *SIM_OPTS, "--out", str(out), "--overwrite")
     assert r.returncode == 0, r.stderr
     assert (out / "fields.xdmf").read_bytes() == (ref / "fields.xdmf").read_bytes()
     assert not [q.name for q in tmp_path.iterdir() if q.name.startswith(".")]

@@ -87,6 +87,14 @@ def run(args) -> int:
         from ..io.geojson import write_pattern_file
 
         out = Path(args.out)
+        if out.exists() and not out.is_dir() and not getattr(args, "overwrite", False):
+            from ..errors import InputError
+
+            raise InputError(f"--out: {out} exists; pass --overwrite to replace it, or choose another file name")
+        if out.is_symlink():
+            import os
+
+            out = Path(os.path.realpath(out))  # write the file the link points to; the link stays
         if out.is_dir():
             from ..errors import InputError
 

@@ -158,10 +158,26 @@ def _lock_path(out: Path) -> Path:
     return out.parent / f".{out.name}.optocell-lock"
 
 
-def _resolve(out, field: str) -> Path:
+#: longest output folder name [bytes]: the lock and staging names beside it add ~40 of the 255
+_NAME_MAX = 200
+
+
+def _given(out, field: str) -> Path:
+    """``out`` made absolute, symlinks kept (where the user pointed)."""
     if out is None or str(out).strip() == "":
         raise InputError(f"{field}: empty folder name; give the folder to write into")
     return Path(os.path.abspath(os.path.expanduser(str(out))))
+
+
+def _resolve(out, field: str) -> Path:
+    """The real folder ``out`` names: symlinks are followed (a link to a folder is written
+    through, never replaced), so the lock and the staging folder are on the target."""
+    given = _given(out, field)
+    path = Path(os.path.realpath(given))
+    if len(path.name.encode()) > _NAME_MAX or any(len(p.encode()) > 255 for p in path.parts):
+        raise InputError(f"{field}: the folder name {path.name[:40]!r}... is {len(path.name.encode())} bytes long; "
+                         f"names of at most {_NAME_MAX} bytes are allowed (room for the lock and staging names)")
+    return path
 
 
 def _check_writable(out: Path, field: str) -> None:
@@ -273,11 +289,23 @@ def clean_stale_staging(out: Path) -> int:
             else:
                 alive = _pid_alive(pid) and pid != os.getpid()
             if not alive and d.is_dir():
+                _finish_publication(d)
                 shutil.rmtree(d, ignore_errors=True)
                 n += 1
     if n:
         log.info("removed %d stale staging folder(s) of dead runs next to %s", n, out)
     return n
+
+
+def _finish_publication(stage: Path) -> None:
+    """Roll forward the in-place publication a killed run left half done (its journal)."""
+    try:
+        journal = json.loads((stage / _JOURNAL).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return
+    if isinstance(journal, dict) and Path(str(journal.get("target"))).is_dir():
+        log.warning("finishing the publication into %s that a killed run left half done", journal["target"])
+        _roll_forward(stage, journal)
 
 
 def _glob_escape(s: str) -> str:
@@ -299,10 +327,20 @@ def is_output_folder(folder) -> bool:
 
 
 def _all_files(folder: Path) -> list:
+    """Every file (and symlink, also to a folder) under ``folder``, as relative posix paths."""
     out = []
     for root, dirs, files in os.walk(folder):
-        for f in files:
+        for f in files + [d for d in dirs if os.path.islink(os.path.join(root, d))]:
             out.append(Path(root, f).relative_to(folder).as_posix())
+    return sorted(out)
+
+
+def _empty_dirs(folder: Path) -> list:
+    """Empty sub-folders of ``folder`` (nobody's output: kept when the folder is replaced)."""
+    out = []
+    for root, dirs, files in os.walk(folder):
+        if root != str(folder) and not dirs and not files:
+            out.append(Path(root).relative_to(folder).as_posix())
     return sorted(out)
 
 
@@ -326,21 +364,28 @@ def claim_output(out, command: str = "optocell", overwrite: bool = False, field:
     (unless ``overwrite``: those files are then kept untouched). Removes staging folders
     left by dead runs. Idempotent within a process (claims are counted).
     """
-    path = _resolve(out, field)
+    given, path = _given(out, field), _resolve(out, field)
     if path in _LOCKS:
         _LOCKS[path].count += 1
         return path
     _check_writable(path, field)
     _acquire(path, field)
     try:
+        if given != path:
+            clean_stale_staging(given)  # left beside the link by optocell versions that replaced links
         clean_stale_staging(path)
-        foreign = unknown_files(path, read_manifest(path))
+        manifest = read_manifest(path)
+        foreign = unknown_files(path, manifest)
         if foreign and not overwrite:
             if read_manifest(path) is None:
                 raise InputError(f"{field}: {path} is not empty and was not written by optocell (no {MANIFEST}); "
                                  "choose a new or empty folder, or pass `overwrite` (its files are kept)")
             raise InputError(f"{field}: {path} holds {foreign[0]!r}, which optocell did not write; move it away, "
                              "choose another folder, or pass `overwrite` (such files are kept)")
+        if manifest is not None and not overwrite and not _may_reuse(manifest, command):
+            raise InputError(f"{field}: {path} holds the output of an earlier `optocell {manifest.get('command', '?')}` "
+                             f"run (written {manifest.get('written_at_utc', '?')}); pass `overwrite` to replace it "
+                             "(files optocell did not write are kept), or choose another folder")
         if foreign:
             log.warning("`overwrite`: keeping %d file(s) in %s that optocell did not write (e.g. %s)",
                         len(foreign), path, foreign[0])
@@ -348,6 +393,16 @@ def claim_output(out, command: str = "optocell", overwrite: bool = False, field:
         release_output(path, field)
         raise
     return path
+
+
+#: commands that continue their own earlier output (a killed ``batch`` resumes its cells)
+RESUMABLE = ("batch",)
+
+
+def _may_reuse(manifest: dict, command: str) -> bool:
+    """True if ``command`` may write into a folder holding ``manifest`` without `overwrite`."""
+    prior = str(manifest.get("command", ""))
+    return prior == command and command.split()[0] in RESUMABLE
 
 
 def write_manifest(folder: Path, command: str, complete: bool = True, managed_globs: Iterable[str] = (),
@@ -395,23 +450,52 @@ def _exchange(a: Path, b: Path) -> bool:
 
 def _in_place_only(out: Path) -> bool:
     """True if ``out`` cannot be swapped (it is the working folder or holds it, or a mount)."""
-    cwd = Path(os.getcwd())
+    cwd = Path(os.path.realpath(os.getcwd()))
     return out == cwd or out in cwd.parents or os.path.ismount(out)
 
 
+def _fault(point: str) -> None:
+    """Test hook: ``OPTOCELL_FAULT=point`` kills this process with SIGKILL at ``point``
+    (publication steps), to check that a kill at any moment loses nothing."""
+    if os.environ.get("OPTOCELL_FAULT") == point:  # pragma: no cover - the process dies here
+        import signal
+
+        os.kill(os.getpid(), signal.SIGKILL)
+
+
+def _check_clashes(stage: Path, keep: list) -> None:
+    """Refuse to publish a file over one optocell did not write (a name clash)."""
+    staged = set(_all_files(stage))
+    for f in keep:
+        if f in staged or any(f.startswith(s + "/") or s.startswith(f + "/") for s in staged):
+            raise InputError(f"overwrite: {f!r} in the output folder was not written by optocell and this run "
+                             "writes a file of that name; move or rename it (it is never replaced)")
+
+
 def publish(stage: Path, out: Path, old_manifest: Optional[dict]) -> None:
-    """Make ``out`` hold exactly the staged files (one rename), keeping unknown files."""
+    """Make ``out`` hold exactly the staged files, keeping files and empty folders optocell
+    did not write (a staged file of the same name is refused: :class:`InputError`).
+
+    One rename (``renameat2`` exchange) where ``out`` can be swapped; in the working folder
+    (or a folder holding it, or a mount point), see :func:`_publish_in_place`.
+    """
     if not out.exists():
         os.rename(stage, out)
         return
     keep = unknown_files(out, old_manifest)
+    _check_clashes(stage, keep)
     if _in_place_only(out):
         _publish_in_place(stage, out, old_manifest)
         return
     for f in keep:  # someone else's files (only with --overwrite): carried over as hard links
-        if not (stage / f).exists():
-            _link_or_copy(out / f, stage / f)
+        _link_or_copy(out / f, stage / f)
+    known = set((old_manifest or {}).get("files", []))
+    for d in _empty_dirs(out):  # empty folders are nobody's output: kept (unless in the way)
+        if d not in known and not (stage / d).exists() and not any(p.is_file() for p in (stage / d).parents):
+            (stage / d).mkdir(parents=True)
+    _fault("publish")
     if _exchange(stage, out):
+        _fault("published")
         shutil.rmtree(stage, ignore_errors=True)  # now the previous contents
         return
     old = out.parent / f".{out.name}.old.{os.getpid()}.{os.urandom(3).hex()}"
@@ -420,15 +504,51 @@ def publish(stage: Path, out: Path, old_manifest: Optional[dict]) -> None:
     shutil.rmtree(old, ignore_errors=True)
 
 
+#: the journal of an in-place publication, inside its staging folder
+_JOURNAL = ".optocell-publish.json"
+
+
 def _publish_in_place(stage: Path, out: Path, old_manifest: Optional[dict]) -> None:
-    managed = set(_all_files(out)) - set(unknown_files(out, old_manifest))
-    new = set(_all_files(stage))
-    for f in sorted(new):
-        (out / f).parent.mkdir(parents=True, exist_ok=True)
-        os.replace(stage / f, out / f)
-    for f in sorted(managed - new):
-        with contextlib.suppress(OSError):
-            (out / f).unlink()
+    """Publish into a folder that cannot be swapped (the working folder: renaming it would leave
+    the user's shell in a deleted folder) without ever showing a mix as complete.
+
+    1. the old manifest is replaced by one saying ``complete: false`` (readers see that the
+       folder is being rewritten); 2. a journal in the staging folder lists the files to move
+       and to drop; 3. files are renamed into place, old managed ones removed; 4. the new
+       manifest is written last. A run killed after step 2 is finished by the next run into
+       the folder (:func:`clean_stale_staging` rolls the journal forward: each step is
+       repeatable), before that the manifest says the folder is incomplete.
+    """
+    managed = set(_all_files(out)) - set(unknown_files(out, old_manifest)) - {MANIFEST}
+    new = [f for f in _all_files(stage) if f != _JOURNAL]
+    journal = {"target": str(out), "move": sorted(new), "drop": sorted(managed - set(new))}
+    write_json(stage / _JOURNAL, journal)
+    _fault("journal")
+    if (out / MANIFEST).exists():
+        doc = dict(old_manifest or {}, complete=False, publishing=str(stage))
+        write_json(out / MANIFEST, doc)
+    _fault("invalidated")
+    _roll_forward(stage, journal)
+
+
+def _roll_forward(stage: Path, journal: dict) -> None:
+    """Do (or finish) the moves of an in-place publication; repeatable after a kill."""
+    out = Path(journal["target"])
+    new = set(journal["move"])
+    for k, f in enumerate(f for f in journal["move"] if f != MANIFEST):
+        src = stage / f
+        if src.exists() or src.is_symlink():
+            (out / f).parent.mkdir(parents=True, exist_ok=True)
+            os.replace(src, out / f)
+        if k == 0:
+            _fault("moving")
+    for f in journal["drop"]:
+        if f not in new:
+            with contextlib.suppress(OSError):
+                (out / f).unlink()
+    _fault("moved")
+    if (stage / MANIFEST).exists():
+        os.replace(stage / MANIFEST, out / MANIFEST)  # last: from now on the folder is the new output
 
 
 @contextlib.contextmanager
@@ -495,7 +615,8 @@ def resumable_dir(out, command: str, managed_globs: Iterable[str] = (), overwrit
                 shutil.rmtree(path, ignore_errors=True)
             raise
         files = folder.files if folder.files is not None else [f for f in _all_files(path) if f != MANIFEST]
-        old = read_manifest(path)
+        old = dict(read_manifest(path) or {})
+        old["files"] = sorted(set(old.get("files", [])) | set(files))  # written in place by this run: ours
         tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.staging.{os.getpid()}.", dir=path.parent))
         os.chmod(tmp, 0o777 & ~_umask())
         try:

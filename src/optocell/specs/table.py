@@ -527,8 +527,10 @@ OPTIONS = [
            required=("batch", "sweep", SAMPLES) + PAT, defaults=(("demo", "optocell-demo"),),
            variants=(variant("pattern export", help="output file (.geojson); a file, not a folder"),)),
     Option("overwrite", "--overwrite", "overwrite", "bool", False, None,
-           "write into an --out folder holding files optocell did not write (they are kept)",
-           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo") + ANALYZE, "output"),
+           "replace the output of an earlier run in --out; files optocell did not write are kept",
+           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo") + PAT + ANALYZE, "output",
+           # reliability (issue 20 item 3): pattern export refuses an existing file without it
+           variants=(variant("pattern export", help="replace an existing --out file"),)),
     Option("force", "--force", "force", "bool", False, None,
            "run even if the mesh or image is estimated not to fit in memory",
            ("static", "simulate", "fit", "batch", "sweep", "init") + ANALYZE[:-1], "output",
