@@ -62,7 +62,8 @@ def test_export_round_trip(tmp_path, name):
     assert data["type"] == "FeatureCollection" and data["units"] == "um"
     assert [ft["properties"]["role"] for ft in data["features"]] == ["adhesive", "outline"]
     q = read_pattern_file(f)
-    assert q.default_motor == p.default_motor
+    # the hazard motor (Eq. 31, per-arm angles) needs the named pattern: a file carries isotropic
+    assert q.default_motor == ("isotropic" if name == "hazard" else p.default_motor)
     if p.kind == "polygons":  # polygon patterns round-trip exactly
         assert q.adhesive_shapes == p.adhesive_shapes and q.outline == p.outline
     else:  # arcs are written with a vertex every 1°: areas agree to the chord error

@@ -18,6 +18,7 @@ naming ``field``.
 
 from __future__ import annotations
 
+import logging
 import math
 from typing import Iterable, Optional, Union
 
@@ -26,12 +27,18 @@ import numpy as np
 from .errors import InputError
 from .shapes import AnnularSector, Circle, Pattern, Polygon
 
+log = logging.getLogger(__name__)
+
 #: relative area by which the adhesive region may stick out of the outline (round-off)
 OUTSIDE_TOL = 1e-9
 #: vertices closer than this [µm] are merged (far below any mesh size)
 MERGE_TOL = 1e-6
 #: polygonisation of arcs in :func:`pattern_geometry`: vertices per full turn
 ARC_VERTICES = 360
+#: a pattern whose bounding-box centre lies farther than this from the origin [µm] is moved to
+#: it (the offset is recorded as ``offset_x_um``/``offset_y_um``): at 1e7 µm shapely's
+#: predicates lose the vertices of a 30-µm square (half its area was kept)
+FAR_UM = 1e4
 
 
 def _shapely():
@@ -82,6 +89,36 @@ def _polygonal(geom):
     return shp.unary_union(polys) if polys else shp.Polygon()
 
 
+def _tiny(ring_or_polygon) -> bool:
+    """True for a feature narrower than the vertex merge tolerance (mean width < 2·MERGE_TOL)."""
+    shp = _shapely()
+    g = ring_or_polygon if ring_or_polygon.geom_type == "Polygon" else shp.Polygon(ring_or_polygon)
+    x0, y0, x1, y1 = g.bounds
+    return not g.area > 2 * MERGE_TOL * max(x1 - x0, y1 - y0, MERGE_TOL)
+
+
+def _drop_tiny(geom, field: str, what: str):
+    """``geom`` without parts and holes below the merge tolerance (noted in the log); an
+    InputError naming ``field`` if nothing is left."""
+    shp = _shapely()
+    parts, removed = [], 0
+    for g in shp.get_parts(geom):
+        if _tiny(g):
+            removed += 1
+            continue
+        holes = [r for r in g.interiors if not _tiny(r)]
+        removed += len(g.interiors) - len(holes)
+        parts.append(shp.Polygon(g.exterior, holes) if len(holes) != len(g.interiors) else g)
+    if not parts:
+        raise InputError(f"{field}: {what} is narrower than {MERGE_TOL:g} µm (the vertex merge tolerance); "
+                         "coordinates are in µm")
+    if removed:
+        log.warning("%s: removed %d feature(s) of %s narrower than %g µm (pieces, islands or holes below the "
+                    "vertex merge tolerance)", field, removed, what, MERGE_TOL)
+        return shp.unary_union(parts)
+    return geom
+
+
 def _to_polygons(geom) -> tuple:
     """Shapely (Multi)Polygon → tuple of :class:`~optocell.patterns.Polygon` with holes."""
     shp = _shapely()
@@ -91,7 +128,10 @@ def _to_polygons(geom) -> tuple:
     for g in shp.get_parts(geom):
         # merge vertices closer than MERGE_TOL (the mesher cannot build shorter edges), drop
         # collinear ones, and fix the vertex order so equal regions give equal patterns
-        g = shp.remove_repeated_points(g, MERGE_TOL).simplify(0.0)
+        try:
+            g = shp.remove_repeated_points(g, MERGE_TOL).simplify(0.0)
+        except shp.errors.GEOSException:
+            g = shp.Polygon()
         if not g.is_valid or g.geom_type != "Polygon":
             raise InputError(f"pattern: a piece of the region is degenerate at the {MERGE_TOL:g} µm scale")
         g = orient(shp.normalize(g), 1.0)
@@ -118,9 +158,11 @@ def from_geometry(adhesive, outline=None, *, name: str = "polygons", default_mot
     400.0
     """
     shp = _shapely()
+    adhesive, outline, offset = _centred(adhesive, outline)
     adh = _union(adhesive, field)
     if adh.is_empty:
         raise InputError(f"{field}: the adhesive region is empty")
+    adh = _drop_tiny(adh, field, "the adhesive region")
     if outline is None:
         out = adh.convex_hull
     else:
@@ -130,6 +172,7 @@ def from_geometry(adhesive, outline=None, *, name: str = "polygons", default_mot
         elif isinstance(out, Circle):
             out = shp.Point(out.cx, out.cy).buffer(out.r, quad_segs=ARC_VERTICES // 4)
         check_geometry(out, field, "outline")
+        out = _drop_tiny(out, field, "the outline")
         if out.geom_type == "MultiPolygon" and len(shp.get_parts(out)) == 1:
             out = shp.get_parts(out)[0]
         if out.geom_type != "Polygon":
@@ -140,9 +183,36 @@ def from_geometry(adhesive, outline=None, *, name: str = "polygons", default_mot
     (outline_poly,) = _to_polygons(out)
     adh_polys = _to_polygons(adh)
     p = dict(params)
+    if offset != (0.0, 0.0):
+        p["offset_x_um"], p["offset_y_um"] = offset
     p.setdefault("area_um2", float(out.area))
     p["adhesive_area_um2"] = float(adh.area)
     return Pattern(name, "polygons", outline_poly, adh_polys, (), ("cell",), default_motor, tuple(sorted(p.items())))
+
+
+def _centred(adhesive, outline):
+    """``(adhesive, outline, (ox, oy))`` moved by −(ox, oy) if the pattern lies beyond
+    :data:`FAR_UM` of the origin (else unchanged, offset (0, 0)); coordinates must be finite."""
+    shp = _shapely()
+    from shapely import affinity
+
+    pieces = list(adhesive) if isinstance(adhesive, (list, tuple)) else [adhesive]
+    if isinstance(outline, Polygon):
+        outline = shp.Polygon(outline.points, outline.holes)
+    elif isinstance(outline, Circle):
+        outline = shp.Point(outline.cx, outline.cy).buffer(outline.r, quad_segs=ARC_VERTICES // 4)
+    geoms = [g for g in pieces + [outline] if g is not None and hasattr(g, "bounds") and not g.is_empty]
+    if not geoms:
+        return adhesive, outline, (0.0, 0.0)
+    b = np.array([g.bounds for g in geoms], dtype=float)
+    if not np.all(np.isfinite(b)):
+        return adhesive, outline, (0.0, 0.0)  # refused by check_geometry, naming the field
+    ox = 0.5 * (b[:, 0].min() + b[:, 2].max())
+    oy = 0.5 * (b[:, 1].min() + b[:, 3].max())
+    if math.hypot(ox, oy) <= FAR_UM:
+        return adhesive, outline, (0.0, 0.0)
+    move = lambda g: g if g is None else affinity.translate(g, -ox, -oy)  # noqa: E731
+    return [move(g) for g in pieces], move(outline), (float(ox), float(oy))
 
 
 def polygons_to_geometry(polys: Iterable[Polygon]):

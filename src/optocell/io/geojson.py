@@ -24,14 +24,37 @@ the option and the file.
 from __future__ import annotations
 
 import json
+import logging
 import math
+import os
+import stat
 from pathlib import Path
 from typing import Optional
 
 from ..errors import InputError
 
+log = logging.getLogger(__name__)
 ROLES = ("adhesive", "outline")
 _UNITS = ("um", "µm", "μm", "micrometer", "micrometre", "micron", "microns")
+
+
+def check_readable_file(p: Path, field: str, what: str = "file") -> None:
+    """Refuse (one line naming ``field``) a path that is missing, a folder, a FIFO or device,
+    or that cannot be read (permissions)."""
+    try:
+        st = os.stat(p)
+    except FileNotFoundError:
+        raise InputError(f"{field}: file not found: {p}") from None
+    except OSError as exc:
+        raise InputError(f"{field}: cannot read {p} ({exc.strerror or exc})") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise InputError(f"{field}: {p} is a folder, not a {what}")
+    if not stat.S_ISREG(st.st_mode):
+        kind = "a FIFO (named pipe)" if stat.S_ISFIFO(st.st_mode) else "a device" if (
+            stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode)) else "a socket" if stat.S_ISSOCK(st.st_mode) else "not a regular file"
+        raise InputError(f"{field}: {p} is {kind}, not a {what}")
+    if not os.access(p, os.R_OK):
+        raise InputError(f"{field}: cannot read {p} (permission denied)")
 
 
 def _role(feat: dict) -> Optional[str]:
@@ -61,6 +84,7 @@ def parse_pattern(data, field: str = "pattern_file", name: str = "pattern_file")
         role = _role(feat)
         if role not in ROLES:
             raise InputError(f"{field}: feature {i} needs \"role\": \"adhesive\" or \"outline\", got {role!r}")
+        _check_positions(feat.get("geometry"), field, f"feature {i} ({role})")
         try:
             geom = shape(feat.get("geometry"))
         except Exception as exc:  # shapely raises several types for malformed coordinates
@@ -72,9 +96,46 @@ def parse_pattern(data, field: str = "pattern_file", name: str = "pattern_file")
     if len(outlines) > 1:
         raise InputError(f"{field}: at most one feature with \"role\": \"outline\", got {len(outlines)}")
     props = data.get("properties") if isinstance(data.get("properties"), dict) else {}
-    motor = props.get("default_motor", "isotropic")
-    return from_geometry(adhesive, outlines[0] if outlines else None, name=str(props.get("name") or name),
-                         default_motor=str(motor), field=field)
+    motor = _default_motor(props.get("default_motor", "isotropic"), field)
+    pattern = from_geometry(adhesive, outlines[0] if outlines else None, name=str(props.get("name") or name),
+                            default_motor=motor, field=field)
+    from ..motor import motor_field
+
+    try:
+        motor_field(motor, pattern, "default_motor")
+    except InputError as exc:
+        raise InputError(f"{field}: properties.default_motor: {str(exc).split(': ', 1)[-1]}") from None
+    return pattern
+
+
+def _default_motor(motor, field: str) -> str:
+    """The file's ``default_motor``; 'hazard' (Eq. 31: per-arm angles of the named hazard pattern,
+    which a polygon file cannot carry) becomes 'isotropic' with a note."""
+    if not isinstance(motor, str):
+        raise InputError(f"{field}: properties.default_motor must be a motor name (isotropic, x, y, aic:A, "
+                         f"tensor:Nxx,Nyy,Nxy or an angle), got {motor!r}")
+    if motor.strip().lower() == "hazard":
+        log.warning("%s: the file's default_motor 'hazard' (Eq. 31) needs the named hazard pattern; the polygons "
+                    "are used with the isotropic motor (give `motor` for another)", field)
+        return "isotropic"
+    return motor
+
+
+def _check_positions(geom, field: str, where: str) -> None:
+    """Every position must be [x, y] (µm): 3-D positions are refused, saying so."""
+    def walk(c, depth):
+        if depth > 4 or not isinstance(c, list):
+            return
+        if c and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in c):
+            if len(c) != 2:
+                raise InputError(f"{field}: {where}: positions must be [x, y] in µm (2-D), got {len(c)} numbers "
+                                 f"({c[:4]!r})")
+            return
+        for x in c:
+            walk(x, depth + 1)
+
+    if isinstance(geom, dict):
+        walk(geom.get("coordinates"), 0)
 
 
 def read_pattern_file(path, field: str = "pattern_file"):
@@ -92,12 +153,16 @@ def read_pattern_file(path, field: str = "pattern_file"):
     400.0
     """
     p = Path(path)
-    if not p.is_file():
-        raise InputError(f"{field}: file not found: {p}")
+    check_readable_file(p, field, "pattern file")
     try:
         data = json.loads(p.read_text(encoding="utf-8"))
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise InputError(f"{field}: {p.name} is not valid JSON ({str(exc).splitlines()[0]})") from None
+    except RecursionError:
+        raise InputError(f"{field}: {p.name}: arrays nested too deeply to be a pattern file "
+                         "(GeoJSON polygons nest 4 levels)") from None
+    except OSError as exc:
+        raise InputError(f"{field}: cannot read {p} ({exc.strerror or exc})") from None
     try:
         return parse_pattern(data, field, name=p.stem)
     except InputError as exc:
@@ -129,7 +194,9 @@ def pattern_to_geojson(pattern) -> dict:
     return {
         "type": "FeatureCollection",
         "units": "um",
-        "properties": {"name": pattern.name, "kind": pattern.kind, "default_motor": pattern.default_motor,
+        "properties": {"name": pattern.name, "kind": pattern.kind,
+                       # Eq. 31 (per-arm angles) exists only on the named hazard pattern: not in a file
+                       "default_motor": "isotropic" if pattern.default_motor == "hazard" else pattern.default_motor,
                        "adhesive_area_um2": float(adh.area), "outline_area_um2": float(out.area),
                        "parameters": params, "written_by": "optocell pattern export"},
         "features": [

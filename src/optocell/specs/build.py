@@ -117,7 +117,22 @@ def build_profile(v: dict):
     return prof
 
 
-def build_pa_region(v: dict):
+def build_pa_region(v: dict, pattern=None):
+    """The local PA region of ``pa_region`` (µm, in the pattern file's coordinates: moved with a
+    far-off pattern that was moved to the origin, see ``geometry.FAR_UM``)."""
+    region = _pa_region(v)
+    ox, oy = (pattern.param("offset_x_um", 0.0), pattern.param("offset_y_um", 0.0)) if pattern is not None else (0, 0)
+    if region is None or (ox, oy) == (0, 0):
+        return region
+    if isinstance(region, Circle):
+        return Circle(region.r, region.cx - ox, region.cy - oy)
+    if isinstance(region, HalfPlane):
+        t = math.radians(region.angle_deg)
+        return HalfPlane(region.angle_deg, region.offset_um - (math.cos(t) * ox + math.sin(t) * oy))
+    return Polygon(tuple((x - ox, y - oy) for x, y in region.points))
+
+
+def _pa_region(v: dict):
     spec = v.get("pa_region")
     if not spec:
         return None
@@ -159,7 +174,7 @@ def build_simulation(v: dict):
     pattern = build_pattern(v)
     motor = build_motor(v, pattern)
     profile = build_profile(v)
-    pa = build_pa_region(v)
+    pa = build_pa_region(v, pattern)
     protocol = Protocol(v["sigma_back"], profile, v["model"], v["t_start"], v["t_end"], v["dt"], v["run_in"],
                         integrator=v.get("integrator") or "backward-euler")
     return model, pattern, motor, profile, pa, protocol

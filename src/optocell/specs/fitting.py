@@ -236,7 +236,7 @@ def fit_trace(opts: FitOptions):
         extra = {k: val for k, val in dict(opts.pattern_options).items() if not k.endswith("_sha256")}
         pattern = B.build_pattern({"pattern": opts.pattern, "area": opts.area_um2, **extra})
     trace = build_trace(pattern, opts.area_um2, float(opts.lp_um), opts.motor, mesh_size_um=opts.mesh_size_um,
-                        model=B.build_model(v), pa_region=B.build_pa_region(v), mesh_grading=v.get("mesh_grading"),
+                        model=B.build_model(v), pa_region=B.build_pa_region(v, pattern if hasattr(pattern, "param") else None), mesh_grading=v.get("mesh_grading"),
                         pa_motor=opts.pa_motor)
     system = getattr(trace, "system", None)
     if system is not None and abs(system.model.penetration_length / float(opts.lp_um) - 1) > 1e-9:
