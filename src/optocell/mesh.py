@@ -218,10 +218,39 @@ def plan_mesh(pattern: Pattern, mesh_size_um: Optional[float] = None, pa_region:
     R = math.sqrt(pattern.cell_area_um2 / math.pi)
     if h > R / 2:
         raise InputError(f"mesh_size: must be at most {R / 2:.3g} µm (half the cell radius) for this pattern, got {h:g}")
-    from .resources import check_mesh_memory
+    from .resources import check_mesh_memory, check_mesh_time
 
-    check_mesh_memory(estimate_mesh(pattern, h, g, refine, pa_region))
+    est = estimate_mesh(pattern, h, g, refine, pa_region)
+    check_mesh_memory(est)
+    check_mesh_time(est, n_vertices(pattern))
     return h, g, refine
+
+
+def n_vertices(pattern: Pattern) -> int:
+    """Polygon vertices of a pattern (outline, adhesive pieces and their holes): each is a gmsh curve end."""
+    pts = set()
+    for s in [pattern.outline] + list(pattern.adhesive_shapes):
+        if isinstance(s, Polygon):
+            for ring in (s.points,) + tuple(getattr(s, "holes", ()) or ()):
+                pts.update(map(tuple, ring))
+    return len(pts)  # shared by the outline and the adhesive pieces: counted once
+
+
+def _slender_triangles(pattern: Pattern, h: float) -> float:
+    """Extra elements forced by polygons narrower than ``h`` (mean width 2·area/perimeter):
+    gmsh fills such a strip with elements of about its width."""
+    extra = 0.0
+    for s in [pattern.outline] + list(pattern.adhesive_shapes):
+        if not isinstance(s, Polygon):
+            continue
+        p = np.asarray(s.points, float)
+        x, y = p[:, 0], p[:, 1]
+        area = 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+        perim = float(np.sum(np.hypot(*(np.roll(p, -1, axis=0) - p).T)))
+        w = 2.0 * area / perim if perim > 0 else h
+        if 0 < w < h:
+            extra += area / w**2 - area / h**2
+    return extra
 
 
 def mesh_sizes(mesh_size_um: Optional[float], grading: float, lp_um: Optional[float]) -> tuple:
@@ -278,6 +307,7 @@ def estimate_mesh(pattern: Pattern, h: float, grading: float, refine: Optional[t
         band = dmin / h**2 + (1.0 / h - 1.0 / hmax) / slope
         width = dmin + (hmax - h) / slope
         n = min(A / h**2, L * band + max(0.0, A - L * width) / hmax**2)
+    n = max(n + _slender_triangles(pattern, h), n_vertices(pattern) / 2.0)  # every vertex is a node
     n_tri = n * 4.0 / math.sqrt(3.0)
     return {"n_triangles": n_tri, "n_dofs": 4.0 * n_tri, "h_boundary_um": h, "h_interior_um": hmax}
 

@@ -93,6 +93,35 @@ def check_mesh_memory(estimate: dict) -> None:
                  f"{estimate['h_boundary_um']:.3g} µm)", "use a larger `mesh_size`")
 
 
+#: meshing, assembly and a static solve: measured 1.5e-4 s per P2 DOF (`static --area 1e4 / 4e4`,
+#: 3.6e4 / 1.1e5 DOFs: 7.7 / 33 s on this project's shared 2-core machine; superlinear above)
+SECONDS_PER_DOF_STATIC = 1.5e-4
+#: gmsh on outlines with many vertices (one curve each): ~1.2e-6 s × V² (measured 2 000 vertices
+#: 4.9 s, 5 000 21 s, 20 000 > 6 min; the upper envelope)
+SECONDS_PER_VERTEX2 = 1.2e-6
+#: an accepted mesh estimated to take longer than this is announced (one log line) [s]
+ANNOUNCE_S = 20.0
+
+
+def check_mesh_time(estimate: dict, n_vertices: int) -> float:
+    """Refuse a mesh (+ static solve) estimated to take longer than MAX_ESTIMATED_S unless forced;
+    announce one longer than ANNOUNCE_S. Returns the estimate [s]."""
+    n = float(estimate["n_dofs"])
+    t = n * SECONDS_PER_DOF_STATIC * max(1.0, n / 1e5) ** 0.2 + SECONDS_PER_VERTEX2 * float(n_vertices) ** 2
+    verts = f" of a pattern with {n_vertices} vertices" if n_vertices > 100 else ""
+    what = (f"meshing and solving ~{estimate['n_triangles']:.3g} triangles ({n:.3g} DOFs){verts} would take "
+            f"~{t:.3g} s (estimate)")
+    if t > MAX_ESTIMATED_S:
+        msg = f"mesh_size: {what}, more than the {MAX_ESTIMATED_S:g} s bound"
+        if not _FORCE.get():
+            raise InputError(f"{msg}; use a larger `mesh_size`, a smaller pattern or fewer vertices (simplify the "
+                             "outline), or pass `force`")
+        log.warning("%s; going on (`force`)", msg)
+    elif t > ANNOUNCE_S:
+        log.warning("mesh: %s", what)
+    return t
+
+
 #: full FE time stepping: measured ~1.2e-7 s per DOF and step (6.8k DOFs, 0.85 ms per step)
 SECONDS_PER_DOF_STEP = 1.2e-7
 #: at most this long an estimated computation may run without --force [s]
@@ -144,5 +173,6 @@ def check_image_file(path, field: str) -> None:
 
 
 __all__ = ["allow_large", "memory_limit_bytes", "check_memory", "check_mesh_memory", "check_image_file", "image_shape",
-           "check_time_steps", "SECONDS_PER_DOF_STEP", "MAX_ESTIMATED_S",
+           "check_time_steps", "SECONDS_PER_DOF_STEP", "MAX_ESTIMATED_S", "check_mesh_time",
+           "SECONDS_PER_DOF_STATIC", "SECONDS_PER_VERTEX2",
            "BYTES_PER_DOF", "BYTES_PER_PIXEL"]

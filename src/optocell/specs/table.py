@@ -533,7 +533,7 @@ OPTIONS = [
            variants=(variant("pattern export", help="replace an existing --out file"),)),
     Option("force", "--force", "force", "bool", False, None,
            "run even if the mesh or image is estimated not to fit in memory",
-           ("static", "simulate", "fit", "batch", "sweep", "init") + ANALYZE[:-1], "output",
+           ("static", "simulate", "fit", "batch", "sweep", "init", "pattern show") + ANALYZE[:-1], "output",
            variants=(variant("init", help="overwrite an existing file"),)),
     Option("json", "--json", "json", "bool", False, None, "print the result as one JSON object",
            ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo", "cache") + PAT + ANALYZE, "output"),
