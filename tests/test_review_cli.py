@@ -141,18 +141,18 @@ def test_bad_values_of_new_rows_one_line_exit_1_nothing_written(argv, line, data
 def test_cache_kind_refuses_unknown_kinds(argv, line, tmp_path, monkeypatch, capsys):
     cache = tmp_path / "cache"
     (cache / "mesh").mkdir(parents=True)
-    (cache / "mesh" / "x.npz").write_bytes(b"entry")
+    (cache / "mesh" / ("0" * 32 + ".npz")).write_bytes(b"entry")  # named like an entry
     monkeypatch.setenv("OPTOCELL_CACHE_DIR", str(cache))
     assert main(argv) == 1
     assert capsys.readouterr().err.strip().splitlines() == [line]
-    assert (cache / "mesh" / "x.npz").read_bytes() == b"entry"  # clear removed nothing
+    assert (cache / "mesh" / ("0" * 32 + ".npz")).read_bytes() == b"entry"  # clear removed nothing
 
 
 def test_cache_kind_list_forms(tmp_path, monkeypatch, capsys):
     cache = tmp_path / "cache"
     for k in ("mesh", "ops", "reduced"):
         (cache / k).mkdir(parents=True)
-        (cache / k / "x.npz").write_bytes(b"12345")
+        (cache / k / ("0" * 32 + ".npz")).write_bytes(b"12345")  # named like entries (damaged ones)
     monkeypatch.setenv("OPTOCELL_CACHE_DIR", str(cache))
     import json
 
@@ -160,7 +160,7 @@ def test_cache_kind_list_forms(tmp_path, monkeypatch, capsys):
     d = json.loads(capsys.readouterr().out)
     assert [k["kind"] for k in d["kinds"]] == ["mesh", "reduced"] and d["total_bytes"] == 10
     assert main(["cache", "clear", "--kind", "ops", "--kind", "mesh"]) == 0
-    assert sorted(p.name for p in cache.iterdir() if any(p.iterdir())) == ["reduced"]
+    assert sorted(p.name for p in cache.iterdir() if p.is_dir() and any(p.iterdir())) == ["reduced"]
 
 
 @pytest.mark.filterwarnings("error")  # numpy's "input contained no data" warning was a second stderr line

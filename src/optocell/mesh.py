@@ -215,6 +215,12 @@ def plan_mesh(pattern: Pattern, mesh_size_um: Optional[float] = None, pa_region:
     if mesh_size_um is not None:
         require_positive(mesh_size_um, "mesh_size", "µm")
     h, refine = mesh_sizes(mesh_size_um, g, lp_um)
+    rc = min_curve_radius(pattern)
+    if mesh_size_um is None and rc is not None and h > CURVE_LIMIT * rc:
+        # small curved cells: straight boundary elements lose ~0.16 (h/r)² of U_s (disc of 10 µm²
+        # at 0.7 µm: -2.4 %), so the default mesh follows the curvature (h = CURVE_FACTOR·r)
+        h = CURVE_FACTOR * rc
+        refine = None if refine is None or refine[0] <= h else (refine[0], max(refine[1], 1.5 * h), refine[2])
     R = math.sqrt(pattern.cell_area_um2 / math.pi)
     if h > R / 2:
         raise InputError(f"mesh_size: must be at most {R / 2:.3g} µm (half the cell radius) for this pattern, got {h:g}")
@@ -224,6 +230,21 @@ def plan_mesh(pattern: Pattern, mesh_size_um: Optional[float] = None, pa_region:
     check_mesh_memory(est)
     check_mesh_time(est, n_vertices(pattern))
     return h, g, refine
+
+
+#: the default mesh of a cell whose curved outline has radius r uses boundary elements of
+#: CURVE_FACTOR·r where its size exceeds CURVE_LIMIT·r (cells below ~1000 µm²; larger cells
+#: keep the default mesh): isotropic disc U_s against `optocell analytic`, measured at the
+#: default mesh: 10 / 30 / 100 / 300 µm² -2.9e-4 / -2.7e-4 / -2.1e-4 / -1.4e-4 (was -2.4e-2 /
+#: -1.5e-2 / -3.6e-3 / -8.1e-4), ~9 800 DOFs each; 1000 µm² unchanged at -1.5e-4
+CURVE_FACTOR = 0.03
+CURVE_LIMIT = 0.04
+
+
+def min_curve_radius(pattern: Pattern) -> Optional[float]:
+    """The radius of the cell outline where it is a circle [µm] (None: straight edges): the
+    boundary layer of the traction lies along it."""
+    return pattern.outline.r if isinstance(pattern.outline, Circle) else None
 
 
 def n_vertices(pattern: Pattern) -> int:

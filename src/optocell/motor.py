@@ -118,6 +118,14 @@ class MotorField:
         return hash(self.key())
 
 
+#: the trusted range of a motor tensor's largest entry (dimensionless weights of σ; isotropic
+#: and the uniaxial tensors have 1): beyond it σ·N leaves the stress range (tensor:1e150,1e150,0
+#: gave U_s 3.3e299 pJ; tensor:0,0,1e-300 passed an underflowed determinant)
+TENSOR_MIN, TENSOR_MAX = 1e-6, 1e3
+#: aic:A with (1 - A)/(1 + A) = TENSOR_MAX
+AIC_MIN = (1.0 - TENSOR_MAX) / (1.0 + TENSOR_MAX)
+
+
 def aic(A: float, field: str = "motor") -> np.ndarray:
     """Anisotropy-coefficient tensor diag(1, (1 - A)/(1 + A)) for A in (-1, 1) (module table).
 
@@ -133,6 +141,9 @@ def aic(A: float, field: str = "motor") -> np.ndarray:
         raise InputError(f"{field}: aic:A expects a number A in (-1, 1), got {A!r}") from None
     if not (-1.0 < a < 1.0):
         raise InputError(f"{field}: aic:A needs A in (-1, 1) (σ_yy/σ_xx = (1 - A)/(1 + A)), got {A!r}")
+    if (1.0 - a) / (1.0 + a) > TENSOR_MAX:  # A → -1: σ_yy without bound (aic:-0.999999999: σ_yy 8e9 kPa)
+        raise InputError(f"{field}: aic:A needs A in ({AIC_MIN:.6g}, 1) (σ_yy/σ_xx = (1 - A)/(1 + A) at most "
+                         f"{TENSOR_MAX:g}, the stress range), got {A!r}")
     return np.diag([1.0, (1.0 - a) / (1.0 + a)])
 
 
@@ -158,8 +169,11 @@ def check_tensor(N, field: str = "motor") -> np.ndarray:
         raise InputError(f"{field}: tensor must be symmetric, got {T.tolist()}")
     if scale == 0.0:
         raise InputError(f"{field}: tensor is zero (no motor stress); give a non-zero tensor")
-    tol = 1e-12 * scale
-    if T[0, 0] < -tol or T[1, 1] < -tol or T[0, 0] * T[1, 1] - T[0, 1] * T[1, 0] < -tol * scale:
+    if not TENSOR_MIN <= scale <= TENSOR_MAX:
+        raise InputError(f"{field}: tensor entries: the largest |N| must lie in [{TENSOR_MIN:g}, {TENSOR_MAX:g}] "
+                         f"(dimensionless weights of σ; isotropic = 1), got {scale:.4g}")
+    S = 0.5 * (T + T.T) / scale  # scaled: no under- or overflow in the test below
+    if S[0, 0] < -1e-12 or S[1, 1] < -1e-12 or np.linalg.eigvalsh(S)[0] < -1e-12:
         ev = np.linalg.eigvalsh(0.5 * (T + T.T))
         raise InputError(f"{field}: tensor must be positive semi-definite (Nxx, Nyy ≥ 0 and Nxx·Nyy ≥ Nxy²), "
                          f"got eigenvalues {ev[0]:.4g}, {ev[1]:.4g}")

@@ -160,6 +160,30 @@ def sample_profile(profile, t_grid_s: np.ndarray, dt_s: float) -> np.ndarray:
     return np.asarray(profile(t_grid_s), dtype=float)
 
 
+#: a simulation step up to this many data intervals is accepted with a warning; beyond, refused
+DT_REFUSE_INTERVALS = 10.0
+_DT_WARNED: set = set()
+
+
+def _check_dt(dt_max: float, t: np.ndarray) -> None:
+    """The simulation step must resolve the data (and so the PA profile's time constants, which
+    the data resolve): warn beyond the median data interval, refuse beyond DT_REFUSE_INTERVALS
+    of them (``fit --dt 5000`` on 60-s data gave σ_max 0.30 instead of 1.72 kPa with exit 0)."""
+    d = np.diff(t)
+    d = d[d > 0]
+    if not d.size or dt_max <= 1.0:
+        return
+    step = float(np.median(d))
+    if dt_max > DT_REFUSE_INTERVALS * step:
+        raise InputError(f"dt: must be at most {DT_REFUSE_INTERVALS:g} × the data interval ({DT_REFUSE_INTERVALS * step:g} s "
+                         f"for {step:g}-s data; best ≤ {step:g} s), got {dt_max:g} s: a coarser step cannot follow the "
+                         "PA profile the data resolve")
+    if dt_max > step and (dt_max, step) not in _DT_WARNED:
+        _DT_WARNED.add((dt_max, step))  # once per run, not once per fitted law
+        log.warning("dt: %g s is coarser than the data interval %g s: the simulated PA rise and decay are resolved "
+                    "to %g s only; use `dt` ≤ %g s", dt_max, step, dt_max, step)
+
+
 class Forward:
     """One law on one simulation grid covering a curve's times; U_unit precomputed."""
 
@@ -172,6 +196,7 @@ class Forward:
         n = max(2, int(math.ceil((t1 - t0) / dt_max - 1e-9)) + 1)
         if n > 2_000_000:
             raise InputError(f"dt: {dt_max:g} s gives {n} simulation steps for {t1 - t0:g} s of data; use a larger step")
+        _check_dt(dt_max, t)
         self.time_s = t
         self.t_grid = np.linspace(t0, t1, n)
         self.dt_s = (t1 - t0) / (n - 1)
@@ -730,6 +755,7 @@ def fit_photoactivation(curve, forward: Forward, profile: str = "double-sigmoid"
     st = u["stats"]
     log.info("%s + %s: cost %.6g, aic %.4g, %d evaluations, %.3f s", forward.law, name, best.cost, st["aic"], nfev,
              elapsed)
+    _check_stress_range(u["sb"], u["smax"])
     se = u["se"]
     return PAFit(
         law=forward.law, profile_name=name, profile=u["profile"], sigma_back_kPa=u["sb"],
@@ -746,6 +772,21 @@ def fit_photoactivation(curve, forward: Forward, profile: str = "double-sigmoid"
         diagnostics=diag, pulse_onsets_s=None if onsets is None else tuple(onsets),
         local_pa=bool(getattr(forward.trace, "local_pa", False)), baseline_grid_pJ=base_grid,
     )
+
+
+#: the stress range [kPa] a result is trusted in (the limits of `sigma_back`)
+STRESS_MAX_KPA = 1e6
+
+
+def _check_stress_range(sigma_back_kPa: float, sigma_max_kPa: float) -> None:
+    """Refuse a fit whose stresses leave the stress range (``fit --lp 1e4`` reported σ_back 2.9e6
+    kPa with exit 0): the inputs, most often l_p far beyond the pattern, cannot describe the data."""
+    worst = max(abs(float(sigma_back_kPa)), abs(float(sigma_max_kPa)))
+    if worst > STRESS_MAX_KPA or not math.isfinite(worst):
+        raise InputError(f"lp: the fit needs stresses of {worst:.3g} kPa (σ_back {sigma_back_kPa:.3g}, σ_max "
+                         f"{sigma_max_kPa:.3g} kPa), beyond the stress range [-{STRESS_MAX_KPA:g}, {STRESS_MAX_KPA:g}] "
+                         "kPa: check `lp` (an l_p far beyond the pattern leaves the substrate almost no energy) and "
+                         "the energy unit of the data")
 
 
 def _check_onsets(pulse_onsets_s, curve) -> Optional[list]:
