@@ -79,6 +79,8 @@ def _load_array(path: Path, field: str) -> np.ndarray:
     arr = np.asarray(arr)
     if arr.dtype == object or arr.size == 0:
         raise InputError(f"{field}: cannot read image {str(path)!r} (no pixel data)")
+    if np.iscomplexobj(arr):  # (was numpy's ComplexWarning and the real part, exit 0)
+        raise InputError(f"{field}: image {str(path)!r} has complex pixels ({arr.dtype}); give real intensities")
     return arr
 
 

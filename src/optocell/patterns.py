@@ -106,6 +106,10 @@ def hazard(area_um2: float = 1000.0, arm_width_um: float = 5.0, outline: str = "
     w = require_positive(arm_width_um, "arm_width", "µm")
     if not w < R:
         raise InputError(f"arm_width: must be smaller than the radius {R:.4g} µm, got {w:g}")
+    if not w < 2.0 * R / 3.0:  # the arms (half width w/2) must reach the inner arc radius R - w
+        raise InputError(f"area: {float(area_um2):g} µm² (radius {R:.4g} µm) is too small for hazard arms of "
+                         f"`arm_width` {w:g} µm: the width must stay below 2/3 of the radius ({2 * R / 3:.4g} µm); "
+                         f"use an `area` of at least {math.pi * (1.5 * w) ** 2:.4g} µm² or a narrower `arm_width`")
     alpha_out = math.pi / 2
     R_in = R - w
     arcs = tuple(AnnularSector(R_in, R, phi, alpha_out / 2) for phi in (math.pi / 2, -math.pi / 6, -5 * math.pi / 6))

@@ -125,6 +125,8 @@ def read_displacement(path: str | os.PathLike) -> DisplacementGrid:
     src = str(path)
     if not path.is_file():
         raise InputError(f"displacement: file {src!r} {'is not a regular file' if path.exists() else 'does not exist'}")
+    if not os.access(path, os.R_OK):
+        raise InputError(f"displacement: cannot read {src!r} (permission denied)")
     suffix = path.suffix.lower()
     try:
         if suffix == ".csv":
@@ -269,6 +271,8 @@ def read_polygon(path: str | os.PathLike) -> Outline:
     src = str(path)
     if not path.is_file():
         raise InputError(f"polygon: file {src!r} {'is not a regular file' if path.exists() else 'does not exist'}")
+    if not os.access(path, os.R_OK):
+        raise InputError(f"polygon: cannot read {src!r} (permission denied)")
     try:
         if path.suffix.lower() == ".npy":
             P = np.load(path, allow_pickle=False)

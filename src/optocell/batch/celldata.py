@@ -121,7 +121,10 @@ def read_cells(source, condition: Optional[str] = None, read_options=None) -> li
     if not p.exists():
         raise InputError(f"CELLS: file or folder not found: {p}")
     if p.is_dir():
+        from ..inputfiles import check_readable
         from ..io.atomic import is_output_folder
+
+        check_readable(p, "CELLS", folder=True)  # an unreadable folder is not "no *.csv files"
 
         # never read optocell's own output (an --out folder inside the input folder) as cells
         files = [f for f in sorted(p.glob("*.csv")) + sorted(f for f in p.glob("*/*.csv")

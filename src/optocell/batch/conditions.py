@@ -47,7 +47,8 @@ def check_conditions(doc: Mapping, collect: bool = False) -> dict:
     errors: list = []
     for k in doc:
         if k != "conditions":
-            errors.append(f"{k}: unknown top-level key in the conditions map; expected only [conditions.NAME] tables")
+            errors.append(f"conditions: unknown top-level key {k!r} in the conditions map; expected only "
+                          f"[conditions.NAME] tables (a per-condition option such as {k!r} goes inside one)")
     conds = doc.get("conditions", {})
     if not isinstance(conds, Mapping):
         raise InputError("conditions: expected tables [conditions.NAME]")
@@ -94,15 +95,38 @@ def options_for_conditions(conditions: list, base: Optional[Mapping] = None, con
     given, decay = base_values(base)
     base_opts = fit_options(RunSpec.resolve("batch", given), decay)
     out = {}
-    for c in conditions:
+    checked = set()
+    for c in conditions:  # every condition is checked (its pattern built) before any cell runs
         over = cond_map.get(c, {})
         opts = base_opts if not over else _condition_options(c, given, decay, over)
         require_lp(opts, c)
+        if id(opts) not in checked:
+            _check_pattern(c, opts, over)
+            checked.add(id(opts))
         out[c] = opts
     unused = sorted(set(cond_map) - set(conditions))
     if unused:
         log.warning("conditions map: no cells for %s", ", ".join(unused))
     return out
+
+
+def _check_pattern(name: str, opts: FitOptions, over: dict) -> None:
+    """Build the condition's pattern (a hazard too small for its arms, a folder as pattern file:
+    refused here, naming the map key, instead of failing every cell of the condition)."""
+    from ..specs.fitting import check_fit_pattern
+
+    try:
+        check_fit_pattern(opts)
+    except InputError as exc:
+        field = str(exc).partition(": ")[0]
+        o = T.lookup(field)
+        if o is not None and o.name in over:
+            raise InputError(relabel(str(exc), f"conditions.{name}.{o.name}")) from None
+        geometry = [k for k in over if k in ("pattern", "pattern_file", "area", "size", "arm_width", "aspect",
+                                             "inner_radius", "hazard_outline")]
+        if geometry:
+            raise InputError(f"conditions.{name}: {exc}") from None
+        raise
 
 
 def _condition_options(name: str, given: dict, decay, over: dict) -> FitOptions:

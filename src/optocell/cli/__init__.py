@@ -35,7 +35,15 @@ SUBCOMMANDS = [
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse that reports bad options as one line with exit status 1."""
+    """argparse that reports bad options as one line with exit status 1, and reads every
+    negative number as a value (``--t-start -1e9``, ``-.5``, ``-inf``; argparse's own pattern
+    takes ``-1e9`` for an option)."""
+
+    def __init__(self, *args, **kw):
+        super().__init__(*args, **kw)
+        import re
+
+        self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$|^-inf(inity)?$", re.I)
 
     def error(self, message):  # noqa: D401
         self.exit(1, f"optocell: error: {message}\n")

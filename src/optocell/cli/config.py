@@ -28,7 +28,10 @@ def run_init(args) -> int:
         raise InputError(f"path: {p} is a folder; give the file to write, e.g. {p / 'optocell.toml'}")
     if p.exists() and not args.force:
         raise InputError(f"path: {p} exists (use --force to overwrite)")
-    write_text(p, template(args.for_command))
+    try:
+        write_text(p, template(args.for_command))
+    except OSError as exc:  # a folder that cannot be written: an input error (was exit 2, PermissionError)
+        raise InputError(f"path: cannot write {p} ({exc.strerror or exc})") from None
     print(f"wrote {p}")
     return 0
 

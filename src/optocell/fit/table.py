@@ -30,6 +30,7 @@ import csv
 import hashlib
 import io
 import logging
+import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -187,10 +188,15 @@ def read_raw_table(path, columns: Optional[Sequence[str]] = None) -> RawTable:
         raise InputError(f"{name}: is a folder, expected a CSV file")
     if not p.is_file():  # /dev/zero, a pipe: reading would never end
         raise InputError(f"{name}: is not a regular file, expected a CSV file")
+    if not os.access(p, os.R_OK):  # chmod 000 (a user's, not root's): an input error, not exit 2
+        raise InputError(f"{name}: cannot read the file (permission denied)")
     if p.stat().st_size > MAX_FILE_BYTES:
         raise InputError(f"{name}: is {p.stat().st_size / 1e6:.0f} MB, more than the {MAX_FILE_BYTES / 1e6:.0f} MB "
                          "a data table may have")
-    data = p.read_bytes()
+    try:
+        data = p.read_bytes()
+    except OSError as exc:
+        raise InputError(f"{name}: cannot read the file ({exc.strerror or exc})") from None
     digest = hashlib.sha256(data).hexdigest()
     text, enc, notes = decode(data, name)
     if text.startswith("\ufeff"):

@@ -26,8 +26,6 @@ from __future__ import annotations
 import json
 import logging
 import math
-import os
-import stat
 from pathlib import Path
 from typing import Optional
 
@@ -39,22 +37,10 @@ _UNITS = ("um", "µm", "μm", "micrometer", "micrometre", "micron", "microns")
 
 
 def check_readable_file(p: Path, field: str, what: str = "file") -> None:
-    """Refuse (one line naming ``field``) a path that is missing, a folder, a FIFO or device,
-    or that cannot be read (permissions)."""
-    try:
-        st = os.stat(p)
-    except FileNotFoundError:
-        raise InputError(f"{field}: file not found: {p}") from None
-    except OSError as exc:
-        raise InputError(f"{field}: cannot read {p} ({exc.strerror or exc})") from None
-    if stat.S_ISDIR(st.st_mode):
-        raise InputError(f"{field}: {p} is a folder, not a {what}")
-    if not stat.S_ISREG(st.st_mode):
-        kind = "a FIFO (named pipe)" if stat.S_ISFIFO(st.st_mode) else "a device" if (
-            stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode)) else "a socket" if stat.S_ISSOCK(st.st_mode) else "not a regular file"
-        raise InputError(f"{field}: {p} is {kind}, not a {what}")
-    if not os.access(p, os.R_OK):
-        raise InputError(f"{field}: cannot read {p} (permission denied)")
+    """See :func:`optocell.inputfiles.check_readable`."""
+    from ..inputfiles import check_readable
+
+    check_readable(p, field, what)
 
 
 def _role(feat: dict) -> Optional[str]:

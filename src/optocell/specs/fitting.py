@@ -223,6 +223,27 @@ def fit_system_values(opts: FitOptions) -> dict:
     return v
 
 
+def fit_pattern(opts: FitOptions):
+    """The pattern a fit uses: its name (built by the trace) or, with pattern options (size, arm
+    width, a pattern file, ...), the built pattern. ``check=True`` style callers (batch, before any
+    cell runs) build it with :func:`check_fit_pattern`."""
+    from . import build as B
+
+    if not opts.pattern_options:
+        return opts.pattern
+    extra = {k: val for k, val in dict(opts.pattern_options).items() if not k.endswith("_sha256")}
+    return B.build_pattern({"pattern": opts.pattern, "area": opts.area_um2, **extra})
+
+
+def check_fit_pattern(opts: FitOptions) -> None:
+    """Build the fit's pattern once (errors: one InputError naming the field), without meshing."""
+    from ..patterns import make_pattern
+
+    p = fit_pattern(opts)
+    if isinstance(p, str):
+        make_pattern(p, opts.area_um2)
+
+
 def fit_trace(opts: FitOptions):
     """The energy trace of the system a fit uses: every model option (cell, substrate,
     adhesion, l_p), the pattern (and its options) and motor, the PA orientation, the mesh and a
@@ -231,10 +252,7 @@ def fit_trace(opts: FitOptions):
     from . import build as B
 
     v = fit_system_values(opts)
-    pattern = opts.pattern
-    if opts.pattern_options:  # size, arm width, a pattern file, ...: the pattern the command builds
-        extra = {k: val for k, val in dict(opts.pattern_options).items() if not k.endswith("_sha256")}
-        pattern = B.build_pattern({"pattern": opts.pattern, "area": opts.area_um2, **extra})
+    pattern = fit_pattern(opts)
     trace = build_trace(pattern, opts.area_um2, float(opts.lp_um), opts.motor, mesh_size_um=opts.mesh_size_um,
                         model=B.build_model(v), pa_region=B.build_pa_region(v, pattern if hasattr(pattern, "param") else None), mesh_grading=v.get("mesh_grading"),
                         pa_motor=opts.pa_motor)
