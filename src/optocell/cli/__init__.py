@@ -133,6 +133,7 @@ def _main(argv: list, command) -> int:
     from .options import log_fields_as_flags, table_command
 
     log_fields_as_flags(table_command(args))  # library log lines name fields, the CLI shows flags
+    previous = _catch_sigterm()
     try:
         from ..resources import allow_large
         from ..specs.conflicts import check_conflicts
@@ -157,6 +158,9 @@ def _main(argv: list, command) -> int:
         print(f"optocell {args.command}: error: an input is too large for the model to compute ({exc}); "
               "check the magnitudes and units of the options", file=sys.stderr)
         return 1
+    except Terminated:
+        print(f"optocell {args.command}: terminated (SIGTERM); nothing half-written was published", file=sys.stderr)
+        return 128 + 15
     except KeyboardInterrupt:
         print("optocell: interrupted", file=sys.stderr)
         return 2
@@ -168,8 +172,39 @@ def _main(argv: list, command) -> int:
     finally:
         from ..io.atomic import release_all_outputs
 
+        _restore_sigterm(previous)
         release_all_outputs()
         log_fields_as_flags(None)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread: unwinds like Ctrl-C (worker pools stopped, staging
+    folders removed, locks released), then exit status 143 with one line."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
+
+
+def _catch_sigterm():
+    """Turn SIGTERM into :class:`Terminated` while a command runs (only if nobody else handles
+    it); returns the previous handler (None: not installed)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    if signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL:
+        return None
+    signal.signal(signal.SIGTERM, _on_sigterm)
+    return signal.SIG_DFL
+
+
+def _restore_sigterm(previous) -> None:
+    if previous is not None:
+        import signal
+
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _claim_out(args) -> None:
