@@ -23,7 +23,9 @@ from hypothesis import strategies as st  # noqa: E402
 from optocell.cli import main  # noqa: E402
 
 N_EXAMPLES = {"analytic": 300, "static": 40, "simulate": 60, "energy_csv": 200, "fit_csv": 30, "fit_options": 30,
-              "batch_csv": 25, "validate": 100}
+              "batch_csv": 25, "validate": 100,
+              # issue 20: the new surfaces
+              "geojson": 60, "tensor": 80, "lab_csv": 30, "cache": 120}
 
 SETTINGS = dict(deadline=None, derandomize=True, database=None, print_blob=True,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture,
@@ -327,3 +329,190 @@ def test_fuzz_validate_config_agrees_with_simulate(tmp_path, capsys, record_prop
 
     run()
     _report("validate", stats, record_property)
+
+
+# ---------------------------------------------------------------- issue 20: new surfaces
+COORD = st.one_of(st.floats(-40, 40), st.floats(-40, 40), st.sampled_from(
+    [0.0, 1e-7, -1e-7, 1e7, 1e9, 1e15, 1e300, float("inf"), float("nan"), "x", None, True]))
+
+
+@st.composite
+def geojson_texts(draw):
+    """Pattern files: squares/polygons (near, far off, tiny), holes, islands, 3-D positions,
+    bad types and nesting, outlines, motors; a few are not JSON at all."""
+    kind = draw(st.integers(0, 19))
+    if kind == 0:
+        return draw(st.sampled_from(["", "{", "[]", "null", '{"type":"FeatureCollection","features":' + "[" * 3000 + "]" * 3000 + "}"]))
+    c = draw(st.sampled_from([0.0, 0.0, 0.0, 3.0, 1e4, 1e7, 1e9]))
+    h = draw(st.sampled_from([15.0, 15.0, 20.0, 8.0, 1e-7, 1e-3, 1e5]))
+    ring = [[c - h, c - h], [c + h, c - h], [c + h, c + h], [c - h, c + h], [c - h, c - h]]
+    if kind in (1, 2):  # random vertices (self-intersections, degenerate rings, bad values)
+        ring = [[draw(COORD), draw(COORD)] for _ in range(draw(st.integers(0, 6)))]
+    if kind == 3:
+        ring = [p + [draw(COORD)] for p in ring]  # 3-D positions
+    rings = [ring]
+    if draw(st.integers(0, 3)) == 0:  # a hole, maybe tiny or outside
+        hh = draw(st.sampled_from([3.0, 1e-7, 30.0]))
+        rings.append([[c - hh, c - hh], [c - hh, c + hh], [c + hh, c + hh], [c + hh, c - hh], [c - hh, c - hh]])
+    feats = [{"type": "Feature", "properties": {"role": "adhesive"}, "geometry": {"type": "Polygon", "coordinates": rings}}]
+    if draw(st.integers(0, 3)) == 0:  # an island (maybe tiny)
+        e = draw(st.sampled_from([2.0, 1e-7]))
+        feats.append({"type": "Feature", "properties": {"role": "adhesive"}, "geometry": {
+            "type": "Polygon", "coordinates": [[[c + h + 1, c], [c + h + 1 + e, c], [c + h + 1 + e, c + e], [c + h + 1, c]]]}})
+    if draw(st.integers(0, 4)) == 0:
+        feats.append({"type": "Feature", "properties": {"role": draw(st.sampled_from(["outline", "outline", "cell", None]))},
+                      "geometry": {"type": "Polygon", "coordinates": [[[c - 2 * h, c - 2 * h], [c + 2 * h, c - 2 * h],
+                                                                       [c + 2 * h, c + 2 * h], [c - 2 * h, c - 2 * h]]]}})
+    doc = {"type": draw(st.sampled_from(["FeatureCollection"] * 9 + ["Feature"])), "features": feats}
+    if draw(st.integers(0, 3)) == 0:
+        doc["properties"] = {"default_motor": draw(st.sampled_from(["y", "hazard", "bogus", 5, None, "tensor:1,0,0"]))}
+    if draw(st.integers(0, 9)) == 0:
+        doc["units"] = draw(st.sampled_from(["um", "mm", 3]))
+    return json.dumps(doc, allow_nan=True)
+
+
+def test_fuzz_geojson_pattern_files(tmp_path, capsys, record_property):
+    stats = {}
+
+    @settings(max_examples=N_EXAMPLES["geojson"], **SETTINGS)
+    @given(geojson_texts())
+    def run(text):
+        f = tmp_path / "p.geojson"
+        f.write_text(text, encoding="utf-8")
+        doc = check(["static", "--pattern-file", str(f), "--mesh-size", "4", "--no-plots", "--json"], capsys,
+                    "static", stats)
+        if doc is not None:
+            assert doc["strain_energy_pJ"] >= 0
+
+    run()
+    _report("geojson", stats, record_property)
+
+
+TENSOR_PART = st.one_of(numbers(-2, 2), st.sampled_from(["1e-300", "1e150", "-1e-300", "1e-7", "1e3", "1001"]))
+MOTORS = st.one_of(
+    st.tuples(TENSOR_PART, TENSOR_PART, TENSOR_PART).map(lambda t: "tensor:" + ",".join(t)),
+    st.one_of(numbers(-1, 1), st.sampled_from(["-0.999999999", "-0.998", "0.999999", "-1", "1"])).map(lambda a: "aic:" + a),
+)
+
+
+def test_fuzz_motor_tensors(tmp_path, capsys, record_property):
+    stats = {}
+
+    @settings(max_examples=N_EXAMPLES["tensor"], **SETTINGS)
+    @given(MOTORS)
+    @example("tensor:1,0.5,0.1")
+    def run(motor):
+        doc = check(["static", "--motor", motor, "--mesh-size", "4", "--area", "500", "--no-plots", "--json"], capsys,
+                    "static", stats)
+        if doc is not None:  # accepted: inside the stress range, so a result of ordinary size
+            assert 0 <= doc["strain_energy_pJ"] < 1e6
+
+    run()
+    _report("tensor", stats, record_property)
+
+
+LAB_TIME = st.sampled_from([("time_s", 1.0), ("time_min", 1 / 60), ("Time (s)", 1.0), ("t [min]", 1 / 60),
+                            ("time_h", 1 / 3600), ("frame", None), ("time_ms", 1000.0)])
+LAB_ENERGY = st.sampled_from([("strain_energy_pJ", 1.0), ("strain_energy_J", 1e-12), ("U_s (fJ)", 1e3),
+                              ("energy_pJ", 1.0), ("strain energy [pJ]", 1.0), ("Us", 1.0)])
+
+
+@st.composite
+def lab_csvs(draw):
+    """Lab tables: unit-bearing names in several spellings, comments, decimal commas, extra
+    columns, PA marker columns."""
+    (tname, tf), (ename, ef) = draw(LAB_TIME), draw(LAB_ENERGY)
+    delim = draw(st.sampled_from([",", ";", "\t"]))
+    comma = delim == ";" and draw(st.booleans())
+    extra = draw(st.sampled_from([[], ["std_pJ"], ["cell"], ["pa"]]))
+    lines = ["# exported by the lab's TFM pipeline"] if draw(st.booleans()) else []
+    lines.append(delim.join([tname, ename] + extra))
+    for i in range(draw(st.sampled_from([40, 40, 3, 0]))):
+        t = 10.0 * i - 100
+        u = 0.3 + (0.2 * math.exp(-t / 100) if t > 0 else 0)
+        vals = [repr(i if tf is None else t * tf), repr(u * ef)]
+        vals += [{"std_pJ": "0.01", "cell": "c1", "pa": "1" if i == 10 else "0"}[x] for x in extra]
+        if comma:
+            vals = [v.replace(".", ",") for v in vals]
+        lines.append(delim.join(vals))
+    return "\n".join(lines) + "\n"
+
+
+def test_fuzz_lab_csvs(tmp_path, capsys, record_property):
+    stats = {}
+
+    @settings(max_examples=N_EXAMPLES["lab_csv"], **SETTINGS)
+    @given(lab_csvs(), st.sampled_from([[], ["--frame-interval", "10"], ["--time-unit", "min"], ["--pa-time", "0"]]))
+    @example(GOOD_CURVE.decode(), [])
+    def run(text, extra):
+        f = tmp_path / "lab.csv"
+        f.write_text(text, encoding="utf-8")
+        check(["fit", str(f), "--lp", "3", "--area", "500", "--mesh-size", "4", "--model", "elastic",
+               "--profile", "rectangular", "--no-plot", "--json", *extra], capsys, "fit", stats)
+
+    run()
+    _report("lab_csv", stats, record_property)
+
+
+def _tamper_entry(f, how: int, k: int, other):
+    """One way of damaging a cache entry on disk (``k`` picks offsets and values)."""
+    import numpy as np
+
+    data = f.read_bytes()
+    if how == 0:  # flip a byte
+        i = k % max(1, len(data))
+        f.write_bytes(data[:i] + bytes([data[i] ^ 0xFF]) + data[i + 1:] if data else b"x")
+    elif how == 1:  # truncate
+        f.write_bytes(data[: k % max(1, len(data))])
+    elif how in (2, 3, 4):  # edit content or header, recompute the checksum (a careful forger)
+        with np.load(f) as z:
+            d = {n: z[n] for n in z.files}
+        meta = json.loads(bytes(d.pop("__meta__")).decode())
+        if how == 2:
+            d["x"] = d["x"] * (1.0 + 1e-3 * (1 + k % 7))
+        elif how == 3:
+            meta[["kind", "key", "format", "optocell", "hmac", "arrays"][k % 6]] = ["zz", "0" * 32, 9, "0.0", "0" * 64, []][k % 6]
+        else:
+            d["extra"] = np.arange(3)
+        meta["checksum"] = __import__("optocell").cache.checksum(d)
+        if how == 4:
+            meta["arrays"] = sorted(d)
+        with open(f, "wb") as fh:
+            np.savez(fh, **d, __meta__=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8))
+    elif how == 5:  # the entry of another key under this name, header edited to match
+        f.write_bytes(other.read_bytes())
+        _tamper_entry(f, 3, 1, None)  # key field set to "000..": still signed for the other key
+    else:  # replaced by someone else's file
+        f.write_bytes(b"not an entry" * (k % 5))
+
+
+def test_fuzz_cache_tampering(tmp_path, monkeypatch, record_property):
+    """Any damage to an entry: the value returned is always the one a fresh build gives."""
+    import numpy as np
+
+    from optocell import cache
+
+    monkeypatch.setenv("OPTOCELL_CACHE_DIR", str(tmp_path / "cache"))
+    stats = {}
+
+    def build(v):
+        return lambda: {"x": np.linspace(0.0, 1.0, 50) * v, "i": np.arange(4)}
+
+    @settings(max_examples=N_EXAMPLES["cache"], **SETTINGS)
+    @given(st.integers(0, 6), st.integers(0, 10**6), st.sampled_from([1.0, 2.0, 3.0]))
+    def run(how, k, v):
+        cache.load_or_build("demo", [v], build(v))
+        other = cache.load_or_build("demo", [v + 10], build(v + 10)) and cache.entry_path("demo", cache.make_key("demo", [v + 10]))
+        f = cache.entry_path("demo", cache.make_key("demo", [v]))
+        _tamper_entry(f, how, k, other)
+        got = cache.load_or_build("demo", [v], build(v))
+        np.testing.assert_array_equal(got["x"], build(v)()["x"])
+        again = cache.read_entry(f, "demo", f.stem)  # rebuilt and signed again
+        np.testing.assert_array_equal(again["x"], build(v)()["x"])
+        stats[how] = stats.get(how, 0) + 1
+
+    run()
+    n = sum(stats.values())
+    record_property("fuzz_cache_inputs", n)
+    print(f"fuzz cache: {n} tamperings, by kind {dict(sorted(stats.items()))}")
+    assert len(stats) == 7  # every kind of damage was tried
