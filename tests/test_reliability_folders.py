@@ -144,6 +144,31 @@ def test_sigkill_while_publishing_into_the_working_folder(tmp_path, point):
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
 
 
+SWAP = textwrap.dedent("""
+    import sys
+    from optocell.io.atomic import staged_dir
+    with staged_dir(sys.argv[2], "test", overwrite=True) as tmp:
+        for name in ("energy.csv", "summary.json"):
+            (tmp / name).write_text(sys.argv[1])
+""")
+
+
+@pytest.mark.parametrize("point", ["publish", "published"])
+def test_sigkill_around_the_one_rename(tmp_path, point):
+    out = tmp_path / "o"
+    env = {**os.environ, "PYTHONPATH": SRC}
+    assert subprocess.run([sys.executable, "-c", SWAP, "old", str(out)], env=env).returncode == 0
+    r = subprocess.run([sys.executable, "-c", SWAP, "new", str(out)], env={**env, "OPTOCELL_FAULT": point})
+    assert r.returncode == -9
+    state = _state(out)
+    assert state in ({"energy.csv": "old", "summary.json": "old"}, {"energy.csv": "new", "summary.json": "new"})
+    man = json.loads((out / MANIFEST).read_text())
+    assert man["complete"] and set(man["files"]) == set(state)
+    atomic.claim_output(out, "test", overwrite=True)  # the dead run's staging folder goes
+    atomic.release_all_outputs()
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
 def test_out_dot_in_the_cli_is_published_whole(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert main([*ANALYTIC, "--out", "."]) == 0

@@ -17,7 +17,18 @@ command's files in a staging folder next to DIR and publishes them in one rename
 (``renameat2(RENAME_EXCHANGE)``): afterwards DIR holds exactly what this run wrote, plus the
 manifest ``.optocell-manifest.json`` that lists them. A run that fails leaves DIR as it was.
 Files in DIR that no manifest lists (someone else's) are never removed: the run is refused
-unless ``overwrite`` (``--overwrite``), in which case they are kept as they are.
+unless ``overwrite`` (``--overwrite``), in which case they (and empty folders) are kept as they
+are, and a staged file of the same name is refused (:class:`InputError`), never written over.
+A folder holding an earlier run's output (a manifest) is refused without ``overwrite``, naming
+the command that wrote it (``batch`` continues its own: a killed batch resumes).
+
+Symlinks are followed: DIR is resolved first, so the lock, the staging folder and the rename
+are on the real folder and a link to it stays a link. The working folder (``--out .``) or a
+folder holding it cannot be swapped (the user's shell would be left in a deleted folder):
+there the old manifest is first replaced by one saying ``complete: false``, the files are
+renamed in under a journal and the new manifest is written last; a run killed in between is
+rolled forward by the next run into DIR (:func:`clean_stale_staging`). ``OPTOCELL_FAULT``
+(tests only) kills the process at a named step of the publication.
 """
 
 from __future__ import annotations
