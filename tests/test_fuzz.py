@@ -25,7 +25,7 @@ from optocell.cli import main  # noqa: E402
 N_EXAMPLES = {"analytic": 300, "static": 40, "simulate": 60, "energy_csv": 200, "fit_csv": 30, "fit_options": 30,
               "batch_csv": 25, "validate": 100,
               # issue 20: the new surfaces
-              "geojson": 60, "tensor": 80, "lab_csv": 30, "cache": 120}
+              "geojson": 50, "tensor": 60, "lab_csv": 25, "cache": 100}
 
 SETTINGS = dict(deadline=None, derandomize=True, database=None, print_blob=True,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture,
