@@ -569,49 +569,79 @@ def _rectangular_scan(prob: _Problem, s_est, s_err, proxy_resid, window) -> list
 
 
 def _polish(prob: _Problem, starts: list, max_nfev: int):
-    """Stage 2: least squares with the full forward model from every start; the best wins."""
+    """Stage 2: least squares with the full forward model from every start; the best wins.
+
+    With a drift the slope β enters the residuals linearly with a constant column τ/s: it is
+    eliminated by variable projection (Golub & Pereyra 1973; for a constant linear column the
+    projected residual P⊥ r and its Jacobian P⊥ J are exact), so the nonlinear search runs over
+    σ_back and θ only; the result carries the full x and Jacobian (:func:`_drift_result`)."""
     from scipy.optimize import least_squares
 
     fwd, spec, pa = prob.forward, prob.spec, prob.pa
     cache: dict = {}
-    tau_w = prob.tau / prob.s
+    n_nl = len(prob.lower) - prob.nd
+    lo, hi, xs = prob.lower[:n_nl], prob.upper[:n_nl], prob.xscale[:n_nl]
 
-    def resid(x):
-        key = x.tobytes()
+    def model_resid(y):  # residuals without the drift, at the nonlinear parameters y
+        key = y.tobytes()
         if key not in cache:
-            sb, th, beta = prob.unpack(x)
+            sb, th, _ = prob.unpack(np.concatenate([y, [0.0] * prob.nd]))
             if len(cache) > 64:
                 cache.clear()
-            cache[key] = (fwd.energy_data(sb, spec.profile(th, pa)) + beta * prob.tau - prob.U) / prob.s
+            cache[key] = (fwd.energy_data(sb, spec.profile(th, pa)) - prob.U) / prob.s
         return cache[key]
 
-    n_nl = len(prob.lower) - prob.nd
+    proj = _DriftProjection(prob.tau / prob.s) if prob.nd else None
+    resid = model_resid if proj is None else (lambda y: proj.apply(model_resid(y)))
 
-    def jac(x):
-        if not prob.nd:
-            return _forward_jacobian(resid, x, prob.lower, prob.upper, prob.xscale)
-        # the drift enters linearly: exact column; finite differences for the rest
-        xs = x[:n_nl]
-
-        def part(y):
-            return resid(np.concatenate([y, x[n_nl:]]))
-
-        J = _forward_jacobian(part, xs, prob.lower[:n_nl], prob.upper[:n_nl], prob.xscale[:n_nl])
-        return np.column_stack([J, tau_w])
+    def jac(y):
+        J = _forward_jacobian(model_resid, y, lo, hi, xs)
+        return J if proj is None else proj.apply(J)
 
     best, best_label, nfev = None, None, 0
     for label, th in starts:
-        x0 = np.concatenate([[prob.sb0] * prob.nb, th, [prob.beta0] * prob.nd])
-        lo, hi = prob.lower, prob.upper
+        x0 = np.concatenate([[prob.sb0] * prob.nb, th])
         span = np.where(np.isfinite(hi - lo), hi - lo, 0.0)
         x0 = np.clip(x0, lo + 1e-9 * span, hi - 1e-9 * span)
-        r = least_squares(resid, x0, jac=jac, bounds=(lo, hi), x_scale=prob.xscale, max_nfev=max_nfev,
+        r = least_squares(resid, x0, jac=jac, bounds=(lo, hi), x_scale=xs, max_nfev=max_nfev,
                           xtol=1e-10, ftol=1e-10, gtol=1e-10)
         nfev += int(r.nfev) + int(r.njev or 0) * len(x0)
         log.debug("start %s: cost %.6g (%d evaluations)", label, r.cost, r.nfev)
         if best is None or r.cost < best.cost:
             best, best_label = r, label
+    if proj is not None:
+        best = _drift_result(best, model_resid, proj, lo, hi, xs)
+        nfev += n_nl + 1
     return best, best_label, nfev
+
+
+class _DriftProjection:
+    """Least squares in the one linear column ``c`` (the weighted drift τ/s): β(r) = -c·r / c·c
+    minimizes |r + β c|, and P⊥ r = r + β(r) c."""
+
+    def __init__(self, c: np.ndarray):
+        self.c = c
+        self.cc = float(c @ c)
+
+    def beta(self, r: np.ndarray):
+        return -(self.c @ r) / self.cc
+
+    def apply(self, r: np.ndarray) -> np.ndarray:
+        b = self.beta(r)
+        return r + (self.c * b if r.ndim == 1 else np.outer(self.c, b))
+
+
+def _drift_result(best, model_resid, proj: _DriftProjection, lo, hi, xs):
+    """The projected fit as the joint one: x = [y, β(y)], the residuals at it and the full
+    Jacobian [J_model, τ/s] (all parameters, for the reported errors)."""
+    y = best.x
+    m = model_resid(y)
+    beta = float(proj.beta(m))
+    best.x = np.concatenate([y, [beta]])
+    best.fun = m + beta * proj.c
+    best.cost = 0.5 * float(best.fun @ best.fun)
+    best.jac = np.column_stack([_forward_jacobian(model_resid, y, lo, hi, xs), proj.c])
+    return best
 
 
 def _uncertainties(prob: _Problem, best, absolute_sigma: bool) -> dict:
