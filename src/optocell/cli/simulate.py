@@ -72,7 +72,7 @@ def _run(spec, figures) -> int:
         from ..io.atomic import staged_dir
 
         with staged_dir(spec.output.out, "simulate") as tmp:
-            write_outputs(tmp, system, tc, summary, v, plots=plots, job=job)
+            write_outputs(tmp, system, tc, summary, v, plots=plots, job=job, progress=_fields_progress(quiet))
     if spec.output.json:
         print_json(summary)
     else:
@@ -93,11 +93,22 @@ def energy_png_job(figures, tc):
                                                           name="energy.png")
 
 
-def write_outputs(out: Path, system, tc, summary, v, plots: bool = True, figures=None, job=None) -> None:
-    """energy.csv, summary.json, (fields.xdmf) and, unless ``plots`` is False, energy.png.
+def _fields_progress(quiet: bool):
+    """The --fields writer's bar (tqdm on stderr; off with --no-progress/--json or off a terminal)."""
+    import sys
+
+    from .common import Progress
+
+    return Progress("frame", enabled=not quiet and sys.stderr.isatty())
+
+
+def write_outputs(out: Path, system, tc, summary, v, plots: bool = True, figures=None, job=None,
+                  progress=None) -> None:
+    """energy.csv, summary.json, (fields.xdmf + fields.h5) and, unless ``plots`` is False, energy.png.
 
     ``job``: energy.png already being drawn (:func:`energy_png_job`); else it is drawn here,
-    in ``figures`` (a :class:`~optocell.cli.figures.FigureProcess`) or in-process.
+    in ``figures`` (a :class:`~optocell.cli.figures.FigureProcess`) or in-process;
+    ``progress``: a :class:`~.common.Progress` for the field frames (closed here).
     """
     from ..io.atomic import atomic_path, write_csv, write_json
 
@@ -113,7 +124,11 @@ def write_outputs(out: Path, system, tc, summary, v, plots: bool = True, figures
     if v["fields"]:
         from ..io.fields import write_time_series
 
-        write_time_series(out / "fields.xdmf", system, tc.snapshots)
+        try:
+            write_time_series(out / "fields.xdmf", system, tc.snapshots, progress=progress)
+        finally:
+            if progress is not None:
+                progress.close()
     if job is not None:
         for name, data in job.result().items():
             with atomic_path(out / name) as tmp:

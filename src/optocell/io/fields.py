@@ -1,14 +1,25 @@
-"""Field output for ParaView: XDMF (inline XML data, no HDF5 needed) via meshio.
+"""Field output for ParaView: XDMF via meshio.
 
 Point data live on the mesh vertices (the P2 vertex DOFs are the exact nodal values), cell
 data per triangle. Names carry units: ``displacement_um``, ``traction_kPa``,
 ``stress_nN_per_um`` (2D total stress σ = C ε + σ_m as xx, yy, xy), ``adhesive``,
 ``motor_region``. Files are written to a temporary name and renamed when complete.
+
+* :func:`write_static` (one state): inline XML data (no second file);
+* :func:`write_time_series` (``simulate --fields``): XDMF with HDF5 heavy data, ``NAME.h5``
+  next to ``NAME.xdmf`` (h5py; the XDMF names it relative to itself, so the pair can be moved
+  together). The fields are linear in the state: the element-mean stress operator (the mean
+  over each element's quadrature of C ε(u), and of the motor tensors) is built once per call
+  and applied to blocks of snapshots; with the reduced backend the snapshots are Φ c(t) from
+  the modal trajectory (no FE time loop). The arrays equal those of the previous inline-XML
+  writer (tests/test_io_fields_hdf5.py).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
@@ -47,37 +58,124 @@ def write_static(path, result) -> Path:
     return Path(path)
 
 
-def write_time_series(path, system, snapshots, law_maxwell: bool = False) -> Path:
-    """Snapshots ``[(t_s, u, w, tensions)]`` of a time course → XDMF temporal collection."""
-    import meshio
+@dataclass(frozen=True)
+class FieldOperator:
+    """The fields of a state as linear maps, built once per system (:func:`field_operator`).
 
-    from .. import observables as obs
+    ``stress_coeff`` (3, 12, M): σ_xx, σ_yy, σ_xy of C ε(u) averaged over each element's
+    quadrature, per local DOF (the element mean of C ε(u) is C applied to the mean gradient);
+    ``motor_mean`` / ``pa_mean`` (M, 3): the element means of the motor (PA) orientation tensor,
+    so that the total stress is Σ_l coeff u_l + T_el N̄ (+ T_pa N̄_pa), as
+    :func:`optocell.observables.stress_per_element` computes it for one state."""
 
-    mesh = system.mesh
-    ops = system.ops
+    nodal: np.ndarray  # (N_vertices, 2) DOF indices of the vertex values (x, y)
+    adhesive_vertex: np.ndarray  # (N_vertices,) bool
+    element_dofs: np.ndarray  # (12, M)
+    stress_coeff: np.ndarray
+    motor_mean: np.ndarray
+    pa_mean: Optional[np.ndarray]
+    Y: float
+
+    def displacement(self, U: np.ndarray) -> np.ndarray:
+        """(k, N_vertices, 2) [µm] of the states U (n_dofs, k)."""
+        return np.moveaxis(U[self.nodal], -1, 0)
+
+    def stress(self, U: np.ndarray, T_el: np.ndarray, T_pa: Optional[np.ndarray]) -> np.ndarray:
+        """(k, M, 3) [nN/µm]: element-mean total stress of U (n_dofs, k); tensions (k, M)."""
+        ue = U[self.element_dofs]  # (12, M, k)
+        S = np.einsum("cle,lek->kec", self.stress_coeff, ue)
+        S += T_el[:, :, None] * self.motor_mean[None]
+        if T_pa is not None:
+            S += T_pa[:, :, None] * self.pa_mean[None]
+        return S
+
+
+def _tensor_mean(ops, field, xq, region, wq) -> np.ndarray:
+    nel, nq = xq.shape[1:]
+    N = field.tensors_at(xq.reshape(2, -1), region).reshape(2, 2, nel, nq)
+    m = np.einsum("ijeq,eq->eij", N, wq) / wq.sum(axis=1)[:, None, None]
+    return np.stack([m[:, 0, 0], m[:, 1, 1], m[:, 0, 1]], axis=1)
+
+
+def field_operator(system) -> FieldOperator:
+    """The :class:`FieldOperator` of ``system`` (one pass over the elements' quadrature)."""
+    ops, mesh = system.ops, system.mesh
     lam, mu = system.lame
-    local = ops.pa_separate
-    own_pa = getattr(ops, "pa_motor", None) is not None  # PA stress with its own orientation
-    with atomic_path(path) as tmp:
-        with meshio.xdmf.TimeSeriesWriter(str(tmp), data_format="XML") as w:
+    basis = ops.basis
+    wq = basis.dx
+    wmean = wq / wq.sum(axis=1)[:, None]
+    gbar = np.stack([np.einsum("ijeq,eq->ije", bf[0].grad, wmean) for bf in basis.basis])  # (12, 2, 2, M)
+    exx, eyy, exy = gbar[:, 0, 0], gbar[:, 1, 1], 0.5 * (gbar[:, 0, 1] + gbar[:, 1, 0])
+    coeff = np.stack([2 * mu * exx + lam * (exx + eyy), 2 * mu * eyy + lam * (exx + eyy), 2 * mu * exy])
+    xq = np.asarray(basis.global_coordinates())
+    region = np.repeat(mesh.motor_region[:, None], xq.shape[2], axis=1).ravel()
+    own_pa = getattr(ops, "pa_motor", None) is not None
+    nv = mesh.points.shape[0]
+    adh = np.zeros(nv, dtype=bool)
+    adh[mesh.triangles[mesh.adhesive].ravel()] = True
+    return FieldOperator(np.asarray(basis.nodal_dofs).T[:nv], adh, np.asarray(basis.element_dofs), coeff,
+                         _tensor_mean(ops, ops.motor, xq, region, wq),
+                         _tensor_mean(ops, ops.pa_orientation, xq, region, wq) if own_pa else None, float(system.Y))
+
+
+def _tensions(system, tens_block: np.ndarray):
+    """Per-element motor tension (k, M) and PA tension (k, M) or None, as the simulation applies
+    them: the PA stress on its own orientation, on the PA region only (local PA), or global."""
+    mesh, ops = system.mesh, system.ops
+    tens = np.atleast_2d(tens_block)
+    pa = np.asarray(mesh.pa, float)
+    if getattr(ops, "pa_motor", None) is not None:
+        return np.repeat(tens[:, :1], mesh.n_triangles, axis=1), tens[:, 1:2] * pa[None]
+    if ops.pa_separate:
+        return tens[:, :1] + tens[:, 1:2] * pa[None], None
+    return np.repeat(tens[:, :1], mesh.n_triangles, axis=1), None
+
+
+class _HDF5SeriesWriter:
+    """meshio's XDMF time-series writer with its heavy data in the HDF5 file ``h5_path`` (meshio
+    itself puts it in the working directory), named in the XDMF as ``h5_name``."""
+
+    def __new__(cls, xdmf_path, h5_path, h5_name):
+        import h5py
+        import meshio
+
+        class Writer(meshio.xdmf.TimeSeriesWriter):
+            def __enter__(self):
+                self.h5_filename = h5_name
+                self.h5_file = h5py.File(h5_path, "w")
+                return self
+
+        return Writer(str(xdmf_path), data_format="HDF")
+
+
+def write_time_series(path, system, snapshots, law_maxwell: bool = False, progress=None, block: int = 32) -> Path:
+    """Snapshots ``[(t_s, u, w, tensions)]`` of a time course → ``path`` (.xdmf) + its .h5.
+
+    ``w`` is the Maxwell history field (the passive stress is C ε(w), not C ε(u)) or None;
+    ``progress(n_done, n_total)`` is called after each written step. Returns ``path``."""
+    path = Path(path)
+    h5 = path.with_suffix(".h5")
+    op = field_operator(system)
+    mesh = system.mesh
+    n = len(snapshots)
+    with atomic_path(path) as tmp_x, atomic_path(h5) as tmp_h:
+        with _HDF5SeriesWriter(tmp_x, tmp_h, h5.name) as w:
             w.write_points_cells(mesh.points, _cells(mesh))
-            for t, u, hist, tens in snapshots:
-                tens = np.atleast_1d(tens)
-                T_pa = None
-                if own_pa:
-                    T_el, T_pa = np.full(mesh.n_triangles, tens[0]), tens[1] * mesh.pa
-                elif local:
-                    T_el = tens[0] + tens[1] * mesh.pa
-                else:
-                    T_el = np.full(mesh.n_triangles, tens[0])
-                # Maxwell: passive stress is C ε(w) (the history field), not C ε(u)
-                S = obs.stress_per_element(ops, lam, mu, u, T_el, w_hist=hist, pa_tension_nN_per_um=T_pa)
-                w.write_data(
-                    t,
-                    point_data={
-                        "displacement_um": obs.nodal_displacement(ops, u),
-                        "traction_kPa": obs.traction_kPa(ops, system.Y, u),
-                    },
-                    cell_data={"stress_nN_per_um": [_stress_components(S)]},
-                )
-    return Path(path)
+            for lo in range(0, n, block):
+                part = snapshots[lo:lo + block]
+                U = np.column_stack([s[1] for s in part])
+                Wp = np.column_stack([s[1] if s[2] is None else s[2] for s in part])
+                T_el, T_pa = _tensions(system, np.stack([np.atleast_1d(s[3]) for s in part]))
+                D = op.displacement(U)
+                S = op.stress(Wp, T_el, T_pa)
+                for i, s in enumerate(part):
+                    w.write_data(float(s[0]),
+                                 point_data={"displacement_um": D[i],
+                                             "traction_kPa": op.Y * D[i] * op.adhesive_vertex[:, None]},
+                                 cell_data={"stress_nN_per_um": [S[i]]})
+                    if progress is not None:
+                        progress(lo + i + 1, n)
+    return path
+
+
+__all__ = ["FieldOperator", "field_operator", "write_static", "write_time_series"]
