@@ -27,7 +27,9 @@ def test_forked_and_inline_figures_are_the_same_bytes(tmp_path):
     outs = {}
     for fp in ("1", "0"):
         out = tmp_path / f"out{fp}"
-        r = _run([*SIM, "--out", str(out), "--json"], {"OPTOCELL_FIGURE_PROCESS": fp}, tmp_path)
+        # a cache per run: the second would otherwise write the first one's cached figure
+        r = _run([*SIM, "--out", str(out), "--json"],
+                 {"OPTOCELL_FIGURE_PROCESS": fp, "OPTOCELL_CACHE_DIR": str(tmp_path / f"cache{fp}")}, tmp_path)
         assert r.returncode == 0, r.stderr
         assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == ["energy.csv", "energy.png", "summary.json"]
         outs[fp] = (out / "energy.png").read_bytes()

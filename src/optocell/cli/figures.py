@@ -16,17 +16,32 @@ a :class:`RuntimeError` (exit status 2); the child never writes files, prints or
 parent's clean-up (it ends with ``os._exit``), and it exits when the parent does (its job pipe
 closes).
 
+Figures are cached by content (kind ``figure`` of the disk cache, :mod:`optocell.cache`): the
+key is the job's target and arguments (pickled; dataclass fields that draw nothing and differ
+between identical runs, the wall times in :data:`VOLATILE_FIELDS`, left out), the source of the
+drawing code (``optocell/plot``, ``fit/outputs.py``, this module) and matplotlib's version. The
+same command on the same inputs (the second run a user makes) then writes the stored PNG bytes
+(identical to a new drawing: tested) without importing matplotlib; a child that never got a
+job is ended (SIGKILL, it writes nothing) instead of waited for while it imports.
+
 Only the command line uses this; the library's plot functions draw in-process.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 import importlib
+import io
+import json
 import logging
 import os
 import pickle
+import signal
 import struct
 import sys
+from pathlib import Path
+from typing import Optional
 
 log = logging.getLogger(__name__)
 
@@ -69,6 +84,105 @@ def _enabled() -> bool:
     except (AttributeError, OSError):
         ncpu = os.cpu_count() or 1
     return ncpu >= 2
+
+
+#: dataclass fields of figure inputs that are not drawn and differ between identical runs
+VOLATILE_FIELDS = frozenset({"timing_s", "timings_s", "wall_s"})
+#: the code a figure's pixels depend on (relative to the optocell package), besides matplotlib
+_DRAWING_CODE = ("plot", "fit/outputs.py", "cli/figures.py")
+_code_digest: dict = {}
+
+
+def _field_state(name: str, fields: tuple):
+    """Stands for a dataclass instance in a figure key (never called: keys are not unpickled)."""
+    raise TypeError(f"{name}: a figure key is not unpickled")  # pragma: no cover
+
+
+class _KeyPickler(pickle.Pickler):
+    """Pickles dataclass instances as their fields minus :data:`VOLATILE_FIELDS`."""
+
+    def reducer_override(self, obj):
+        if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+            kept = tuple((f.name, getattr(obj, f.name, None)) for f in dataclasses.fields(obj)
+                         if f.name not in VOLATILE_FIELDS)
+            return _field_state, (type(obj).__qualname__, kept)
+        return NotImplemented
+
+
+def _drawing_digest() -> str:
+    """SHA-256 of the drawing code's sources and matplotlib's version file (not imported)."""
+    if "d" not in _code_digest:
+        import importlib.util
+
+        h = hashlib.sha256()
+        root = Path(__file__).resolve().parent.parent
+        for rel in _DRAWING_CODE:
+            p = root / rel
+            for f in sorted(p.rglob("*.py")) if p.is_dir() else [p]:
+                h.update(f"{f.relative_to(root)}|".encode() + f.read_bytes())
+        spec = importlib.util.find_spec("matplotlib")
+        if spec is not None and spec.origin:
+            v = Path(spec.origin).with_name("_version.py")
+            h.update(v.read_bytes() if v.is_file() else str(spec.origin).encode())
+        _code_digest["d"] = h.hexdigest()
+    return _code_digest["d"]
+
+
+def figure_key(task: tuple) -> Optional[str]:
+    """The disk-cache key of a figure job ``(target, args, kwargs)``, or None (not cached:
+    a target outside optocell, the cache off, or arguments that do not pickle)."""
+    from .. import cache
+
+    target = task[0]
+    if not target.startswith("optocell.") or cache.cache_dir() is None:
+        return None
+    buf = io.BytesIO()
+    try:
+        _KeyPickler(buf, protocol=pickle.HIGHEST_PROTOCOL).dump(task)
+    except Exception as exc:  # noqa: BLE001 - an unpicklable argument only costs the cache
+        log.debug("figure %s not cached: %s", target, exc)
+        return None
+    return cache.make_key("figure", [target, _drawing_digest(), hashlib.sha256(buf.getvalue()).hexdigest()])
+
+
+def _load_figure(key: str) -> Optional[dict]:
+    from .. import cache
+
+    path = cache.entry_path("figure", key)
+    if path is None or not path.exists():
+        return None
+    try:
+        arrays = cache.read_entry(path, "figure", key)
+        names = json.loads(bytes(arrays["names"]).decode())
+        out = {n: bytes(arrays[f"png{i}"]) for i, n in enumerate(names)}
+    except (cache.CacheEntryError, KeyError, ValueError) as exc:
+        log.warning("cache problem: figure entry %s cannot be used (%s); drawing it again", path, exc)
+        try:
+            path.unlink()
+        except OSError:
+            pass
+        return None
+    os.utime(path)  # last use, for the cache's size limit
+    log.debug("figure cache hit %s", key)
+    return out
+
+
+def _store_figure(key: str, value: dict) -> None:
+    import numpy as np
+
+    from .. import cache
+
+    path = cache.entry_path("figure", key)
+    if path is None:
+        return
+    names = list(value)
+    arrays = {f"png{i}": np.frombuffer(value[n], dtype=np.uint8) for i, n in enumerate(names)}
+    arrays["names"] = np.frombuffer(json.dumps(names).encode(), dtype=np.uint8)
+    try:
+        cache.write_entry(path, "figure", key, arrays, describe=", ".join(names))
+        cache.evict(path.parent.parent, keep=path)
+    except (OSError, ValueError) as exc:
+        log.info("cache: figure entry not written (%s)", exc)
 
 
 class _Pipe:
@@ -137,6 +251,8 @@ class FigureProcess:
         self.pid = None
         self._pipe = None
         self._pending = None
+        self.jobs_sent = 0
+        self.exit_status = None  #: the child's wait status once it is reaped
         if not inline and _enabled():
             self._fork()
 
@@ -167,7 +283,14 @@ class FigureProcess:
         if self._pending is not None:
             self._pending.result()
         job = _Job(self, (target, args, kwargs))
+        job.key = figure_key(job._task)
+        if job.key is not None and (hit := _load_figure(job.key)) is not None:
+            job.value = hit
+            if not self.jobs_sent:  # the commands submit one job: a child with none is not needed
+                self.close()
+            return job
         if self._pipe is not None:
+            self.jobs_sent += 1
             try:
                 self._pipe.send((target, args, kwargs))
             except OSError as exc:  # the child is gone: draw here (the figure is not lost)
@@ -192,7 +315,7 @@ class FigureProcess:
         status, value = reply
         if status != "ok":
             raise RuntimeError(f"drawing a figure failed: {value}")
-        job.value = value
+        job.set(value)
 
     def _lost(self, why) -> None:
         if self._pipe is not None:
@@ -200,7 +323,8 @@ class FigureProcess:
         self.close()
 
     def close(self) -> None:
-        """End the child (closing its job pipe) and reap it."""
+        """End the child (closing its job pipe; killed if it never got a job: it may still be
+        importing, and it writes nothing) and reap it."""
         if self._pipe is None:
             return
         pipe, self._pipe = self._pipe, None
@@ -209,8 +333,13 @@ class FigureProcess:
                 f.close()
             except OSError:
                 pass
+        if not self.jobs_sent:
+            try:
+                os.kill(self.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
         try:
-            os.waitpid(self.pid, 0)
+            self.exit_status = os.waitpid(self.pid, 0)[1]
         except ChildProcessError:
             pass
 
@@ -227,10 +356,16 @@ class _Job:
 
     def __init__(self, proc: FigureProcess, task: tuple):
         self._proc, self._task, self.value = proc, task, None
+        self.key = None  #: figure-cache key (None: not cached)
+
+    def set(self, value: dict) -> None:
+        self.value = value
+        if self.key is not None:
+            _store_figure(self.key, value)
 
     def draw_here(self) -> None:
         target, args, kwargs = self._task
-        self.value = render(target, *args, **kwargs)
+        self.set(render(target, *args, **kwargs))
 
     def result(self) -> dict:
         if self.value is None:
@@ -281,4 +416,5 @@ def figure_process(wanted: bool) -> FigureProcess:
     return early if early is not None else FigureProcess()
 
 
-__all__ = ["FIGURE_COMMANDS", "FigureProcess", "allow_fork", "figure_process", "prestart", "render"]
+__all__ = ["FIGURE_COMMANDS", "FigureProcess", "VOLATILE_FIELDS", "allow_fork", "figure_key", "figure_process",
+           "prestart", "render"]
