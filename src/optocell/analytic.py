@@ -31,7 +31,11 @@ import math
 from typing import Union
 
 import numpy as np
-from scipy import special
+
+from .scipy_import import prime_scipy
+
+prime_scipy()  # scipy without numpy's tool modules (start-up time)
+from scipy import special  # noqa: E402
 
 from .errors import require, require_positive
 from .params import FJ_PER_PJ, Cell, Substrate

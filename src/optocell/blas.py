@@ -11,25 +11,36 @@ workers import it first).
 from __future__ import annotations
 
 import logging
+import os
+import sys
 
 log = logging.getLogger(__name__)
 
-_controller = None
+_controller = None  # (scipy.linalg loaded when scanned, ThreadpoolController)
+_ENV = "OPENBLAS_NUM_THREADS"
+
+
+def _scipy_blas_loaded() -> bool:
+    return "scipy.linalg" in sys.modules
 
 
 def _threadpool_controller():
-    """The process's cached ``threadpoolctl.ThreadpoolController`` (None if unavailable)."""
+    """The process's cached ``threadpoolctl.ThreadpoolController`` (None if unavailable).
+
+    It scans the BLAS libraries loaded when it is made; scipy's own OpenBLAS is not loaded for
+    it (importing scipy.linalg cost 0.1-0.3 s of a warm ``optocell simulate``, which never uses
+    it): a library not loaded yet is limited through the environment instead (see
+    :class:`blas_threads`), and the scan is redone once scipy.linalg has been imported."""
     global _controller
-    if _controller is None:
+    if _controller is None or _controller[0] != _scipy_blas_loaded():
         try:
             from threadpoolctl import ThreadpoolController
         except ImportError:  # pragma: no cover - threadpoolctl is a dependency
             return None
-        import numpy  # noqa: F401  (load the BLAS libraries before scanning)
-        import scipy.linalg  # noqa: F401
+        import numpy  # noqa: F401  (load numpy's BLAS before scanning)
 
-        _controller = ThreadpoolController()
-    return _controller
+        _controller = (_scipy_blas_loaded(), ThreadpoolController())
+    return _controller[1]
 
 
 def single_thread_blas():
@@ -76,6 +87,8 @@ class blas_threads:
     Uses ``threadpoolctl`` when installed, else OpenBLAS' own ``*_set_num_threads`` found in the
     loaded libraries. The serial engine runs under ``blas_threads(1)`` so that its floating-point
     reductions are the same as in the one-thread workers (same results, bit for bit).
+    A BLAS first loaded inside the block (scipy's, when scipy.linalg is imported there) starts
+    with ``n`` threads (``OPENBLAS_NUM_THREADS`` is set for the block) and keeps them after it.
     """
 
     def __init__(self, n: int = 1):
@@ -83,6 +96,10 @@ class blas_threads:
         self._undo = None
 
     def __enter__(self):
+        # an OpenBLAS loaded inside the block (scipy's, on first use) starts with n threads
+        self._env = os.environ.get(_ENV)
+        if not _scipy_blas_loaded():
+            os.environ[_ENV] = str(self.n)
         try:
             ctl = _threadpool_controller()
             if ctl is not None:
@@ -93,8 +110,7 @@ class blas_threads:
         try:
             import ctypes
 
-            import numpy  # noqa: F401  (load the BLAS libraries before looking for them)
-            import scipy.linalg  # noqa: F401
+            import numpy  # noqa: F401  (load numpy's BLAS before looking for it)
 
             handles = _openblas_handles()
             saved = [(setter, int(getter())) for getter, setter in handles]
@@ -106,6 +122,10 @@ class blas_threads:
         return self
 
     def __exit__(self, *exc):
+        if self._env is None:
+            os.environ.pop(_ENV, None)
+        else:
+            os.environ[_ENV] = self._env
         if self._undo is not None:
             self._undo()
             self._undo = None

@@ -16,8 +16,11 @@ import logging
 import os
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.sparse.linalg import splu
+
+from .scipy_import import prime_scipy
+
+prime_scipy()  # scipy without numpy's tool modules (start-up time)
+import scipy.sparse as sp  # noqa: E402
 
 log = logging.getLogger(__name__)
 
@@ -26,6 +29,8 @@ class _ScipyLU:
     backend = "scipy-splu-colamd"
 
     def __init__(self, A: sp.spmatrix):
+        from scipy.sparse.linalg import splu  # imported here: a warm reduced run never factorizes
+
         self._lu = splu(sp.csc_matrix(A), permc_spec="COLAMD")
         self.n = A.shape[0]
 

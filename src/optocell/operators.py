@@ -26,7 +26,11 @@ from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
-import scipy.sparse as sp
+
+from .scipy_import import prime_scipy
+
+prime_scipy()  # scipy without numpy's tool modules (start-up time)
+import scipy.sparse as sp  # noqa: E402
 
 from .mesh import Mesh
 from .motor import MotorField

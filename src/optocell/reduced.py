@@ -195,15 +195,20 @@ class ReducedModel:
             self.breakdown = True  # invariant subspace found: the model is exact
 
     def _ritz(self, size: int):
-        """Ritz modes (κ, Q, g) of the first ``size`` basis vectors (K φ = κ A φ, A-orthonormal)."""
-        import scipy.linalg as sla
+        """Ritz modes (κ, Q, g) of the first ``size`` basis vectors (K φ = κ A φ, A-orthonormal).
 
+        The generalized problem Kr q = κ G q is reduced with the Cholesky factor G = L Lᵀ (as
+        LAPACK's sygv does) and solved with numpy: G ≈ I here (the basis is A-orthonormal), and
+        a warm run that loads the model from the disk cache then never imports scipy.linalg."""
         V, KV, AV = self._V[:, :size], self._KV[:, :size], self._AV[:, :size]
         Kr = V.T @ KV
         Kr = 0.5 * (Kr + Kr.T)
         G = V.T @ AV  # ≈ I; the generalized problem keeps Φ exactly A-orthonormal
         G = 0.5 * (G + G.T)
-        kappa, Q = sla.eigh(Kr, G)
+        L = np.linalg.cholesky(G)
+        C = np.linalg.solve(L, np.linalg.solve(L, Kr).T)  # L⁻¹ Kr L⁻ᵀ
+        kappa, Y = np.linalg.eigh(0.5 * (C + C.T))
+        Q = np.linalg.solve(L.T, Y)
         g = (V @ Q).T @ self.loads  # (size, J) modal loads φ_i · f_j
         return ModalSet(size, np.clip(kappa, 0.0, 1.0), Q, g)
 

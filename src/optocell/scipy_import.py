@@ -1,0 +1,49 @@
+"""Import scipy without loading numpy's tool submodules (a start-up cost, never a result).
+
+numpy ≥ 2 loads some submodules (``f2py``, ``testing``, ...) on first attribute access, and
+scipy ≥ 1.15's bundled ``array_api_compat`` walks ``dir(numpy)`` with ``hasattr`` when scipy is
+first imported (``scipy/_lib/array_api_compat/_internal.py:clone_module``). That imports
+``numpy.f2py`` (its Fortran parser compiles ~150 regular expressions) and ``numpy.testing``
+(``unittest``, ``email``, ``importlib.metadata``): measured with cProfile, 0.48 s of the 1.8 s
+of imports of a warm ``optocell simulate`` on the loaded 2-core EPYC (issue 22), on the
+critical path of every command that touches scipy. None of these is part of the array API
+namespace that scipy clones, so :func:`prime_scipy` imports scipy's array-API layer once with
+them left out of ``dir(numpy)`` and ``numpy.__all__``; ``numpy`` is restored at once
+(``numpy.f2py`` etc. still import on first use; ``dir(numpy)`` and ``numpy.__all__`` are
+unchanged afterwards).
+
+Core modules that import scipy at module level call :func:`prime_scipy` first.
+"""
+
+from __future__ import annotations
+
+import sys
+
+#: numpy's lazily imported tool modules (not array-API functions) that scipy's clone would load
+NUMPY_TOOLS = ("f2py", "testing", "ctypeslib", "matlib")
+
+
+def prime_scipy() -> None:
+    """Import ``scipy._lib._array_api`` (once) with :data:`NUMPY_TOOLS` hidden from ``dir(numpy)``."""
+    if "scipy._lib._array_api" in sys.modules:
+        return
+    import numpy
+
+    original = numpy.__dict__.get("__dir__")
+    if original is None:  # a numpy without a module __dir__: nothing to hide
+        import scipy._lib._array_api  # noqa: F401
+        return
+    hidden = {n for n in NUMPY_TOOLS if f"numpy.{n}" not in sys.modules}
+    names = numpy.__dict__.get("__all__")
+    numpy.__dir__ = lambda: [n for n in original() if n not in hidden]
+    if names is not None:  # ``from numpy import *`` (the clone's first pass) reads __all__
+        numpy.__all__ = [n for n in names if n not in hidden]
+    try:
+        import scipy._lib._array_api  # noqa: F401
+    finally:
+        numpy.__dir__ = original
+        if names is not None:
+            numpy.__all__ = names
+
+
+__all__ = ["NUMPY_TOOLS", "prime_scipy"]

@@ -1,0 +1,60 @@
+"""What stands on the critical path of a warm command (issue 22.3): scipy is imported without
+numpy's tool modules (numpy unchanged afterwards), a warm `simulate` from the disk cache never
+imports scipy.linalg, scipy.sparse.linalg or matplotlib (figure from the figure cache), and a
+BLAS loaded inside `blas_threads(1)` still runs on one thread."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+SIM = ["simulate", "--pattern", "disc", "--area", "300", "--lp", "3.75", "--sigma-back", "3.9", "--motor", "isotropic",
+       "--model", "kelvin-voigt", "--t-start", "-20", "--t-end", "200", "--dt", "2", "--mesh-size", "2"]
+HEAVY = ("scipy.linalg", "scipy.sparse.linalg", "scipy.optimize", "matplotlib", "numpy.f2py", "numpy.testing")
+
+
+def _py(code: str, env_extra=None) -> dict:
+    env = {**os.environ, "MPLBACKEND": "Agg", **(env_extra or {})}
+    r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def test_prime_scipy_skips_numpys_tools_and_restores_numpy():
+    d = _py("import json, sys, numpy\n"
+            "a0, d0 = list(numpy.__all__), dir(numpy)\n"
+            "import optocell.operators, scipy.sparse\n"
+            "import scipy._lib._array_api as api\n"
+            "print(json.dumps({'tools': [m for m in ('numpy.f2py', 'numpy.testing') if m in sys.modules],\n"
+            "  'all': numpy.__all__ == a0, 'dir': dir(numpy) == d0, 'linalg': hasattr(api.np_compat, 'linalg'),\n"
+            "  'f2py_later': numpy.f2py.__name__}))")
+    assert d == {"tools": [], "all": True, "dir": True, "linalg": True, "f2py_later": "numpy.f2py"}
+
+
+def test_warm_simulate_imports_no_heavy_module(tmp_path):
+    code = ("import contextlib, io, json, sys\n"
+            "from optocell.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            f"    rc = main({SIM + ['--out', str(tmp_path / 'o'), '--json', '--overwrite']!r})\n"
+            f"print(json.dumps({{'rc': rc, 'heavy': [m for m in {HEAVY!r} if m in sys.modules]}}))")
+    env = {"OPTOCELL_CACHE_DIR": str(tmp_path / "cache")}
+    cold = _py(code, env)
+    warm = _py(code, env)
+    assert cold["rc"] == 0 and "matplotlib" in cold["heavy"]  # the first run draws and builds
+    assert warm == {"rc": 0, "heavy": []}
+
+
+def test_blas_loaded_inside_the_block_runs_on_one_thread():
+    d = _py("import json, numpy\n"
+            "from optocell.blas import blas_threads\n"
+            "from threadpoolctl import threadpool_info\n"
+            "with blas_threads(1):\n"
+            "    import scipy.linalg\n"
+            "    inside = {i['filepath']: i['num_threads'] for i in threadpool_info() if i['user_api'] == 'blas'}\n"
+            "with blas_threads(1):\n"
+            "    again = {i['filepath']: i['num_threads'] for i in threadpool_info() if i['user_api'] == 'blas'}\n"
+            "print(json.dumps({'inside': sorted(set(inside.values())), 'again': sorted(set(again.values())),\n"
+            "                  'n': len(inside)}))", {"OPENBLAS_NUM_THREADS": "", "OMP_NUM_THREADS": ""})
+    assert d["inside"] == [1] and d["again"] == [1] and d["n"] >= 1
