@@ -58,3 +58,13 @@ def test_blas_loaded_inside_the_block_runs_on_one_thread():
             "print(json.dumps({'inside': sorted(set(inside.values())), 'again': sorted(set(again.values())),\n"
             "                  'n': len(inside)}))", {"OPENBLAS_NUM_THREADS": "", "OMP_NUM_THREADS": ""})
     assert d["inside"] == [1] and d["again"] == [1] and d["n"] >= 1
+
+
+def test_scipy_docstrings_keep_their_capability_note():
+    d = _py("import json\n"
+            "import optocell.linalg\n"
+            "import scipy.special, scipy._lib._array_api as api\n"
+            "doc = scipy.special.logsumexp.__doc__\n"
+            "print(json.dumps({'light': api.FunctionDoc.__name__, 'note': 'Array API Standard Support' in doc,\n"
+            "  'params': 'Parameters' in doc, 'registered': scipy.special.logsumexp in api.xp_capabilities_table}))")
+    assert d == {"light": "_AppendNote", "note": True, "params": True, "registered": True}

@@ -12,6 +12,15 @@ them left out of ``dir(numpy)`` and ``numpy.__all__``; ``numpy`` is restored at 
 (``numpy.f2py`` etc. still import on first use; ``dir(numpy)`` and ``numpy.__all__`` are
 unchanged afterwards).
 
+Second, scipy ≥ 1.15 rewrites the docstring of every function it tags with
+``xp_capabilities`` when the function's module is imported (a numpydoc parse and re-render per
+function, ``scipy/_lib/_array_api.py``): ~30 % of ``import scipy.optimize, scipy.special``
+(measured side by side, 4.4-5.0 s → 3.2-3.4 s on the loaded machine). :func:`prime_scipy`
+replaces the parser that decorator uses by :class:`_AppendNote`, which appends the same
+"Array API Standard Support" note to the docstring as text: the capabilities scipy records are
+the same, only the note's place in ``help()`` differs (end of the docstring instead of its
+Notes section). If scipy's layout differs from this, nothing is replaced.
+
 Core modules that import scipy at module level call :func:`prime_scipy` first.
 """
 
@@ -39,11 +48,36 @@ def prime_scipy() -> None:
     if names is not None:  # ``from numpy import *`` (the clone's first pass) reads __all__
         numpy.__all__ = [n for n in names if n not in hidden]
     try:
-        import scipy._lib._array_api  # noqa: F401
+        import scipy._lib._array_api as api
     finally:
         numpy.__dir__ = original
         if names is not None:
             numpy.__all__ = names
+    _light_capability_notes(api)
+
+
+class _AppendNote:
+    """Stands for numpydoc's ``FunctionDoc`` in scipy's ``xp_capabilities``: ``doc["Notes"]``
+    collects the note, ``str()`` gives a signature line, then the docstring with the notes
+    appended (the decorator drops the first line)."""
+
+    def __init__(self, f):
+        self._doc = getattr(f, "__doc__", None) or ""
+        self._notes: list = []
+
+    def __getitem__(self, section: str) -> list:
+        return self._notes
+
+    def __str__(self) -> str:
+        notes = "\n".join(str(n) for n in self._notes)
+        return "\n" + self._doc.rstrip() + (f"\n\n{notes}\n" if notes else "")
+
+
+def _light_capability_notes(api) -> None:
+    from scipy._lib import _docscrape
+
+    if getattr(api, "FunctionDoc", None) is _docscrape.FunctionDoc and callable(getattr(api, "xp_capabilities", None)):
+        api.FunctionDoc = _AppendNote
 
 
 __all__ = ["NUMPY_TOOLS", "prime_scipy"]
