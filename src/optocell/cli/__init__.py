@@ -31,6 +31,7 @@ SUBCOMMANDS = [
     "sweep",
     "pattern",
     "cache",
+    "reproduce",
 ]
 
 

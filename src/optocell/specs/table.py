@@ -333,6 +333,9 @@ FIT_UNSET = (("fit", None), ("batch", None), ("conditions", None))
 DECAY, ENERGY, ACTIN, ADHESION, IMAGES, SAMPLES = ("analyze decay", "analyze energy", "analyze actin",
                                                    "analyze adhesion", "analyze images", "analyze samples")
 ANALYZE = (DECAY, ENERGY, ACTIN, ADHESION, IMAGES, SAMPLES)
+#: ``optocell reproduce`` (issue 23) and its sections (optocell.reproduce.SECTIONS; a test keeps them equal)
+REPRO = ("reproduce",)
+REPRO_SECTIONS = ("4", "8", "T2", "T3", "T4", "9", "10", "11", "S1")
 #: the entry kinds of the disk cache (optocell.cache.load_or_build callers; legacy: files of optocell 0.1)
 CACHE_KINDS = ("mesh", "ops", "adhq", "reduced", "legacy")
 
@@ -523,18 +526,20 @@ OPTIONS = [
            "adhesion: intensity subtracted before integrating", (ADHESION, IMAGES), "analysis"),
     # output
     Option("out", "--out", "out", "path", None, None, "output folder (see the command's description for its files)",
-           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo") + PAT + ANALYZE, "output",
+           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo") + PAT + ANALYZE + REPRO, "output",
            required=("batch", "sweep", SAMPLES) + PAT, defaults=(("demo", "optocell-demo"),),
            variants=(variant("pattern export", help="output file (.geojson); a file, not a folder"),)),
     Option("overwrite", "--overwrite", "overwrite", "bool", False, None,
            "write into an --out folder holding files optocell did not write (they are kept)",
-           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo") + ANALYZE, "output"),
+           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo") + ANALYZE + REPRO, "output"),
     Option("force", "--force", "force", "bool", False, None,
            "run even if the mesh or image is estimated not to fit in memory",
            ("static", "simulate", "fit", "batch", "sweep", "init") + ANALYZE[:-1], "output",
            variants=(variant("init", help="overwrite an existing file"),)),
     Option("json", "--json", "json", "bool", False, None, "print the result as one JSON object",
-           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo", "cache") + PAT + ANALYZE, "output"),
+           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo", "cache") + PAT + ANALYZE + REPRO, "output",
+           variants=(variant("reproduce", help="print the rows as one JSON object (section, quantity, paper, optocell, "
+                                               "rel_diff, status, note, ...)"),)),
     Option("seed", "--seed", "seed", "int", 1, "[0, inf)", "noise seed for the synthetic data", ("demo",), "command"),
     Option("for_command", "--for", "for_command", "str", "simulate", ("simulate", "static"),
            "which command the template is for", ("init", "validate-config"), "command",
@@ -549,9 +554,15 @@ OPTIONS = [
            ("simulate",), "output"),
     Option("no_plot", "--no-plots", "no_plot", "bool", False, None,
            "do not draw or write the PNG figures (scripted runs: no matplotlib import); alias --no-plot",
-           ("static", "simulate", "fit", "batch", "sweep"), "output", aliases=("--no-plot",)),
+           ("static", "simulate", "fit", "batch", "sweep") + REPRO, "output", aliases=("--no-plot",)),
     Option("no_progress", "--no-progress", "no_progress", "bool", False, None, "no progress bar",
            ("simulate", "batch", "sweep"), "output"),
+    # -- reproduce (issue 23)
+    Option("section", "--section", "sections", "list", None, REPRO_SECTIONS,
+           "sections of the supplement to reproduce, the flag repeated or comma-separated (default: all): 4, 8 "
+           "(Table 1), T2, T3, T4, 9, 10, 11, S1", REPRO, "command"),
+    Option("quiet", "--quiet", "quiet", "bool", False, None, "no progress bar on stderr", REPRO,
+           "command"),
     # engine
     Option("scheduler", "--scheduler", "scheduler", "str", None, None,
            "'local' (Dask LocalCluster), tcp://HOST:PORT (running Dask scheduler) or 'serial'; default: local "
