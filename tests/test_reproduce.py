@@ -72,8 +72,8 @@ def test_report_files_and_keys(tmp_path, capsys):
     assert "wrote" in capsys.readouterr().out
     doc = json.loads((out / "report.json").read_text())
     assert doc["exit_status"] == 0 and {s["key"] for s in doc["sections"]} == {"4", "9"}
-    assert all(ROW_KEYS <= set(r) for r in doc["rows"]) and len(doc["rows"]) == 16
-    assert sum(doc["status_counts"].values()) == 16 and doc["status_counts"]["failed"] == 0
+    assert all(ROW_KEYS <= set(r) for r in doc["rows"]) and len(doc["rows"]) == 19
+    assert sum(doc["status_counts"].values()) == 19 and doc["status_counts"]["failed"] == 0
     rec = doc["record"]
     assert rec["argv"] == ["optocell", "reproduce", "--out", str(out), "--section", "4", "--section", "9", "--quiet"]
     assert rec["software"]["optocell"] and set(rec["section_wall_s"]) == {"4", "9"}
@@ -81,7 +81,7 @@ def test_report_files_and_keys(tmp_path, capsys):
         assert (out / f).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", f
     md = (out / "report.md").read_text()
     assert "## Section 9: scaling estimates (Eqs. 35-37) (`--section 9`)" in md and "[fig2a_radial.png](fig2a_radial.png)" in md
-    assert md.count("\n| ") == 16 + 2  # rows + the header line of two tables
+    assert md.count("\n| ") == 19 + 2  # rows + the header line of two tables
     # Eq. 36's "≈ 1 µm" against the series value ≈ 7 µm, flagged as documented
     eq36 = next(r for r in doc["rows"] if r["quantity"].startswith("l_p, Eq. 36"))
     assert eq36["paper"] == 1.0 and round(eq36["optocell"], 2) == 6.95 and eq36["status"] == "deviation"

@@ -38,6 +38,9 @@ def _closed_form_rows(r0: float, model: Model) -> list:
     F = analytic.total_force_nN(r0, LP_UM, SIGMA_KPA)
     x = r0 / LP_UM
     beta = float(analytic.beta(x))
+    U25 = analytic.strain_energy_large_pJ(r0, LP_UM, SIGMA_KPA)
+    F26 = analytic.total_force_large_nN(r0, LP_UM, SIGMA_KPA)
+    u_edge = float(analytic.displacement(r0, r0, LP_UM, SIGMA_KPA, model.cell))
     return [
         judge("4", "U_s, Eq. 11 (σ0 4 kPa, l_p 4 µm, 1000 µm²) [pJ]", None, U,
               note=f"r0/l_p = {x:.4g}, ζ = {float(analytic.zeta(x)):.5g}", figure="fig1_analytic.png"),
@@ -46,6 +49,11 @@ def _closed_form_rows(r0: float, model: Model) -> list:
         judge("4", "F_tot / (2π σ0 h_c β(r0/l_p)), Eq. 13 prints 1/l_p [µm]", f"{1 / LP_UM:.2f}", F / (2 * math.pi * SIGMA_KPA * beta),
               Expect(deviation="Eq. 13 prints F_tot = 2π σ0 h_c β/l_p, which is not a force; the defining integral, "
                                "Eq. 19 and Eq. 26 give 2π σ0 h_c l_p β (README 'Corrections')", expected=f"{LP_UM:.3f}")),
+        judge("4", "u_r(r0), Eq. 10, at the disc edge [µm]", None, u_edge, note="inward (negative)"),
+        judge("4", "U_s, large-disc limit Eq. 25, same disc [pJ]", None, U25,
+              note=f"{100 * (U25 / U - 1):+.0f} % from Eq. 11 at r0/l_p = {x:.3g} (tension-dominated regime)"),
+        judge("4", "F_tot, large-disc limit Eq. 26, same disc [nN]", None, F26,
+              note=f"{100 * (F26 / F - 1):+.0f} % from Eq. 13"),
     ]
 
 
@@ -92,7 +100,8 @@ def _figures(res) -> tuple:
         from ..plot.common import new_figure
         from ..plot.static import analytic_curves
 
-        axes = analytic_curves(0.5, x_mark=math.sqrt(AREA_UM2 / math.pi) / LP_UM, axes=new_figure(1, 2, figsize=(10, 4))[1])
+        axes = new_figure(1, 2, figsize=(10, 4), layout="constrained")[1]
+        analytic_curves(0.5, x_mark=math.sqrt(AREA_UM2 / math.pi) / LP_UM, axes=axes)
         axes[0].set_title("Fig. 1: U_s of the isotropic disc (ζ, Eq. 12)")
         axes[1].set_title("Fig. 1: F_tot of the isotropic disc (β, Eq. 14)")
         return axes

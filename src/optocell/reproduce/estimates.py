@@ -18,7 +18,7 @@ from ..params import Model
 from ..patterns import disc, hazard
 from ..static import solve_static
 from ..system import build_system
-from .base import DEFAULT_MESH, SectionResult
+from .base import DEFAULT_MESH, Figure, SectionResult
 from .rows import Expect, judge
 
 __all__ = ["section9", "section10", "section10_values"]
@@ -60,26 +60,49 @@ def section9() -> SectionResult:
                          inputs={"area_um2": AREA_UM2, "total_force_nN": F_TOT_NN, "model": m.describe()})
 
 
+def _solve10(area_um2: float, lp_um: float, sigma_kPa: float) -> tuple:
+    """Static results of hazard (Eq. 31) and disc (σ_yy, Eq. 30) on the default mesh (cached systems)."""
+    model = Model(lp=lp_um)
+    res_h = solve_static(build_system(hazard(area_um2), model, "default", None), sigma_kPa)
+    res_d = solve_static(build_system(disc(area_um2), model, "y", None), sigma_kPa)
+    return res_h, res_d
+
+
 def section10_values(area_um2: float = AREA_UM2, lp_um: float = 4.0, sigma_kPa: float = 4.0) -> dict:
     """U_s of hazard (Eq. 31) and disc (σ_yy, Eq. 30) on the default mesh, as ``optocell static``."""
-    model = Model(lp=lp_um)
-    hz = hazard(area_um2)
-    res_h = solve_static(build_system(hz, model, "default", None), sigma_kPa)
-    res_d = solve_static(build_system(disc(area_um2), model, "y", None), sigma_kPa)
-    B = scaling.effective_boundary(hz.param("R_um"))["effective_boundary_ratio"]
+    res_h, res_d = _solve10(area_um2, lp_um, sigma_kPa)
+    B = scaling.effective_boundary(res_h.system.pattern.param("R_um"))["effective_boundary_ratio"]
     return {"hazard_pJ": res_h.strain_energy_pJ, "disc_y_pJ": res_d.strain_energy_pJ,
             "ratio": res_h.strain_energy_pJ / res_d.strain_energy_pJ, "boundary_ratio": B,
             "n_dofs": (res_h.system.n_dofs, res_d.system.n_dofs)}
 
 
+def _figure10() -> Figure:
+    def draw():
+        from ..plot.common import new_figure
+        from ..plot.static import traction_map
+
+        axes = new_figure(1, 2, figsize=(11.0, 4.5), layout="constrained")[1]
+        for ax, res, name in zip(axes, _solve10(AREA_UM2, 4.0, 4.0), ("hazard, Eq. 31", "disc, σ_yy (Eq. 30)")):
+            traction_map(res, ax)
+            ax.set_title(f"Section 10: traction, {name}")
+            ax.set_xlabel("x [µm]")
+            ax.set_ylabel("y [µm]")
+            ax.set_aspect("equal")
+        return axes
+
+    return Figure("section10_traction.png", "Section 10: traction of hazard and disc", draw)
+
+
 def section10() -> SectionResult:
     v = section10_values()
     mesh = f"{DEFAULT_MESH}; hazard {v['n_dofs'][0]}, disc {v['n_dofs'][1]} DOFs"
-    why = ("optocell's value is mesh-converged (h = 2 µm and 0.5 µm agree within 2e-3, tests/test_core_section10.py); "
-           "the supplement's FEniCS mesh and region split are not published, so the difference stays unexplained")
+    why = ("optocell's value is mesh-converged (U_s hazard 0.3024 / 0.3026 / 0.3026 pJ at 2 / 0.7 / 0.5 µm, "
+           "measured 2026-12-21); neither the hull outline (0.2988 pJ) nor another motor gives 0.29; the "
+           "supplement's FEniCS mesh and region split are not published, so the difference stays unexplained")
     rows = [
         judge("10", "U_s hazard, σ_back 4 kPa, l_p 4 µm, 1000 µm² [pJ]", "0.29", v["hazard_pJ"],
-              Expect(deviation=why, expected="0.3026"), mesh=mesh),
+              Expect(deviation=why, expected="0.3026"), mesh=mesh, figure="section10_traction.png"),
         judge("10", "U_s disc, motor σ_yy (Eq. 30) [pJ]", "0.24", v["disc_y_pJ"], mesh=mesh),
         judge("10", "U_s hazard / U_s disc", "1.21", v["ratio"], Expect(deviation=why, expected="1.250"), mesh=mesh),
         judge("10", "B_hazard / (2π r0), effective-boundary ratio", "1.23", v["boundary_ratio"],
@@ -89,7 +112,7 @@ def section10() -> SectionResult:
                      ref_tol=0.05),
               note="the paper's own pair gives 1.21/1.23 = 0.98; stated tolerance 5 %"),
     ]
-    return SectionResult("10", "Section 10: adhesion geometry at equal parameters", tuple(rows),
+    return SectionResult("10", "Section 10: adhesion geometry at equal parameters", tuple(rows), (_figure10(),),
                          inputs={"area_um2": AREA_UM2, "lp_um": 4.0, "sigma_back_kPa": 4.0, "mesh_size_um": None,
                                  "motor_hazard": "default (Eq. 31)", "motor_disc": "y (Eq. 30)"})
 

@@ -37,11 +37,17 @@ RESULTS_DIR = Path(__file__).resolve().parents[3] / "benchmarks" / "results"
 _PEAK = re.compile(r"peak U_s: optocell \(0\.8 µm mesh\) ([0-9.]+) pJ, FEniCS ([0-9.]+) pJ")
 
 
+#: the stored run the README cites (tried first, so a new results file does not change the report)
+STORED_FILE = "2026-12-15-whole-final.txt"
+
+
 def stored_fenics(results_dir: Path = RESULTS_DIR):
-    """``{"peak_pJ_text", "file", "sha256"}`` of the newest stored FEniCS comparison, or None."""
+    """``{"peak_pJ_text", "file", "sha256"}`` of the stored FEniCS comparison (:data:`STORED_FILE`,
+    else the newest file that has one), or None."""
     if not results_dir.is_dir():
         return None
-    for f in sorted(results_dir.glob("*.txt"), reverse=True):
+    files = sorted(results_dir.glob("*.txt"), key=lambda f: (f.name != STORED_FILE, [-ord(c) for c in f.name]))
+    for f in files:
         data = f.read_bytes()
         m = _PEAK.search(data.decode("utf-8", "replace"))
         if m:
@@ -102,7 +108,7 @@ def _figure(tc_bench, tc_printed, stored) -> Figure:
         from ..plot.common import new_figure
         from ..plot.reproduce import plot_time_courses
 
-        axes = new_figure(1, 2, figsize=(12.0, 4.3))[1]
+        axes = new_figure(1, 2, figsize=(12.0, 4.3), layout="constrained")[1]
         ref = {} if stored is None else {"legacy FEniCS peak (stored)": float(stored["peak_pJ_text"])}
         plot_time_courses({"optocell, dt 1 s": (tc_bench.time_s, tc_bench.strain_energy_pJ)},
                           "Section 11: listing protocol (Table 3 Disc 1000 µm²)", ax=axes[0], hlines=ref)

@@ -91,7 +91,8 @@ def markdown(sections, record: dict | None = None, link: bool = True) -> str:
                   f"- optocell {record['software']['optocell']}, git {record.get('git_commit') or 'unknown'}",
                   f"- wall time {record['wall_s']:.1f} s; per section: "
                   + ", ".join(f"{k} {v:.1f} s" for k, v in record["section_wall_s"].items()),
-                  f"- load average (1, 5, 15 min) when the report was written: {record.get('load_average')}", "- full record: report.json"]
+                  f"- load average (1, 5, 15 min) when the report was written: {record.get('load_average')}",
+                  "- full record: report.json"]
     return "\n".join(lines) + "\n"
 
 

@@ -81,7 +81,7 @@ def _curves_figure(name: str, title: str, groups: dict) -> Figure:
         from ..plot.common import new_figure
         from ..plot.reproduce import plot_time_courses
 
-        axes = new_figure(1, len(groups), figsize=(6.5 * len(groups), 4.3), squeeze=False)[1][0]
+        axes = new_figure(1, len(groups), figsize=(6.5 * len(groups), 4.3), squeeze=False, layout="constrained")[1][0]
         for ax, (panel, names) in zip(axes, groups.items()):
             curves = {}
             for n in names:
