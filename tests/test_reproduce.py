@@ -49,7 +49,7 @@ def test_section10_equals_optocell_static(capsys):
     assert 1.24 < st["strain_energy_ratio_to_disc_y"] < 1.26  # the hazard stores more: the paper's direction
 
 
-def test_a_broken_value_fails_its_row_and_the_exit_status(capsys, monkeypatch):
+def test_a_broken_value_fails_its_row_and_the_exit_status(tmp_path, capsys, monkeypatch):
     real = estimates.section10_values
 
     def broken():
@@ -64,6 +64,12 @@ def test_a_broken_value_fails_its_row_and_the_exit_status(capsys, monkeypatch):
     assert rows["U_s hazard, σ_back 4 kPa, l_p 4 µm, 1000 µm² [pJ]"]["status"] == "deviation"  # untouched
     assert main(["reproduce", "--section", "10"]) == 1
     assert "FAILED [10] U_s disc, motor σ_yy (Eq. 30) [pJ]" in capsys.readouterr().out
+    # with --out the report is still written (it is the result), and it says why the run failed
+    out = tmp_path / "rep"
+    assert main(["reproduce", "--section", "10", "--out", str(out), "--no-plots"]) == 1
+    doc = json.loads((out / "report.json").read_text())
+    assert doc["exit_status"] == 1 and doc["status_counts"]["failed"] == 1
+    assert "| U_s disc, motor σ_yy (Eq. 30) [pJ] | 0.24 | 0.2542 | +5.9e-02 | **failed** |" in (out / "report.md").read_text()
 
 
 def test_report_files_and_keys(tmp_path, capsys):

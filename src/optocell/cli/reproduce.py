@@ -85,11 +85,11 @@ def run(args) -> int:
 
         print_json(row_dicts(sections))
     else:
-        _print_summary(sections, failed, args.out, record["wall_s"])
+        _print_summary(sections, failed, args.out, record["wall_s"], bool(args.no_plot))
     return 1 if failed else 0
 
 
-def _print_summary(sections, failed, out, wall_s: float) -> None:
+def _print_summary(sections, failed, out, wall_s: float, no_plot: bool) -> None:
     from ..reproduce import status_counts
 
     rows = [r for s in sections for r in s.rows]
@@ -102,4 +102,4 @@ def _print_summary(sections, failed, out, wall_s: float) -> None:
     for r in failed:
         print(f"  FAILED [{r.section}] {r.quantity}: optocell {r.optocell:.6g}, paper {r.paper_text}; {r.tolerance}")
     if out is not None:
-        print(f"wrote {out}/report.md, report.json and the figures")
+        print(f"wrote {out}/report.md, report.json" + ("" if no_plot else " and the figures"))

@@ -538,8 +538,8 @@ OPTIONS = [
            variants=(variant("init", help="overwrite an existing file"),)),
     Option("json", "--json", "json", "bool", False, None, "print the result as one JSON object",
            ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo", "cache") + PAT + ANALYZE + REPRO, "output",
-           variants=(variant("reproduce", help="print the rows as one JSON object (section, quantity, paper, optocell, "
-                                               "rel_diff, status, note, ...)"),)),
+           variants=(variant("reproduce", help="print the rows as a JSON list (each with section, quantity, paper, "
+                                               "optocell, rel_diff, status, note, ...)"),)),
     Option("seed", "--seed", "seed", "int", 1, "[0, inf)", "noise seed for the synthetic data", ("demo",), "command"),
     Option("for_command", "--for", "for_command", "str", "simulate", ("simulate", "static"),
            "which command the template is for", ("init", "validate-config"), "command",
@@ -559,8 +559,8 @@ OPTIONS = [
            ("simulate", "batch", "sweep"), "output"),
     # -- reproduce (issue 23)
     Option("section", "--section", "sections", "list", None, REPRO_SECTIONS,
-           "sections of the supplement to reproduce, the flag repeated or comma-separated (default: all): 4, 8 "
-           "(Table 1), T2, T3, T4, 9, 10, 11, S1", REPRO, "command"),
+           "sections of the supplement to reproduce, the flag repeated or comma-separated (default: all; 8 is "
+           "Table 1 with Section 8, S1 the Fig. S1 analyses)", REPRO, "command"),
     Option("quiet", "--quiet", "quiet", "bool", False, None, "no progress bar on stderr", REPRO,
            "command"),
     # engine
