@@ -161,3 +161,35 @@ def test_every_quantity_of_the_issue_is_there(all_sections):
 def test_docs_reproduce_md_is_generated_by_this_version(all_sections):
     committed = (ROOT / "docs" / "reproduce.md").read_text(encoding="utf-8")
     assert committed == docs_markdown(all_sections), "regenerate: python -m optocell.reproduce.docs"
+
+
+def test_section9_estimates_from_the_printed_inputs(capsys):
+    """Eqs. 35-37 by hand from Table 1 and Section 8 (F_tot 1 µN, r0 of a 1000 µm² disc)."""
+    import math
+
+    assert main(["reproduce", "--section", "9", "--json"]) == 0
+    rows = {r["quantity"]: r for r in _json_out(capsys)}
+    r0 = math.sqrt(1000 / math.pi)
+    sigma = 1000.0 / (2 * math.pi * r0 * 1.0)  # nN / µm² = kPa
+    h_eff = 1 / (1 / (50 * 2 * math.pi * 1.5) + 1 / 50)
+    Ys = math.pi * 4.47 / h_eff  # nN/µm³
+    Y = 1 / (1 / Ys + 1 / 2.5)
+    lp = math.sqrt(10 * 1.0 / (Y * (1 - 0.25)))
+    U37 = math.pi * sigma**2 * r0 / (2 * Ys * lp) / 1000  # fJ → pJ
+    U37_printed = math.pi * 10.0**2 * r0 / (2 * Ys * 1.0) / 1000
+    assert rows["σ_back, Eq. 35 (F_tot 1 µN, r0 of 1000 µm²) [kPa]"]["optocell"] == pytest.approx(sigma, rel=1e-12)
+    assert rows["l_p, Eq. 36, Y from Y_s and Y_a in series [µm]"]["optocell"] == pytest.approx(lp, rel=1e-12)
+    assert rows["U_s, Eq. 37 with Eq. 35's σ and Eq. 36's l_p (series value) [pJ]"]["optocell"] == pytest.approx(U37, rel=1e-12)
+    assert rows["U_s, Eq. 37 with the printed σ ≈ 10 kPa and l_p ≈ 1 µm [pJ]"]["optocell"] == pytest.approx(U37_printed, rel=1e-12)
+    assert [r["status"] for r in rows.values()] == ["rounding", "deviation", "rounding", "deviation", "computed"]
+
+
+def test_table4_sigma_max_deviations_are_the_documented_five(all_sections):
+    rows = [r for s in all_sections if s.key in ("T3", "T4") for r in s.rows if r.quantity.startswith("σ_max")]
+    dev = {r.quantity: r for r in rows if r.status == "deviation"}
+    assert sorted(dev) == sorted(f"σ_max, Eq. 34, {c} [kPa]" for c in
+                                 ("Disc 150 ms", "Disc 200 ms", "Hazard 10 ms", "Hazard 20 ms", "Hazard 50 ms"))
+    # the rounding of the printed σ0 (± 0.05 kPa) explains three of them, not Hazard 10 and 20 ms
+    explained = {q for q, r in dev.items() if "explained by the rounding of σ0" in r.note}
+    assert explained == {f"σ_max, Eq. 34, {c} [kPa]" for c in ("Disc 150 ms", "Disc 200 ms", "Hazard 50 ms")}
+    assert all(r.status == "rounding" for r in rows if r.quantity not in dev)
