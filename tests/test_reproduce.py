@@ -193,3 +193,11 @@ def test_table4_sigma_max_deviations_are_the_documented_five(all_sections):
     explained = {q for q, r in dev.items() if "explained by the rounding of σ0" in r.note}
     assert explained == {f"σ_max, Eq. 34, {c} [kPa]" for c in ("Disc 150 ms", "Disc 200 ms", "Hazard 50 ms")}
     assert all(r.status == "rounding" for r in rows if r.quantity not in dev)
+
+
+def test_a_non_finite_value_is_a_failed_row_in_strict_json():
+    from optocell.io.atomic import dumps_json
+
+    row = judge("x", "q", "1", float("inf"))
+    assert row.status == "failed" and row.tolerance == "not a finite number"
+    assert json.loads(dumps_json(row.to_dict()))["optocell"] is None

@@ -17,8 +17,9 @@ row, in this order:
     optocell's value is therefore caught even on a deviating row.
 ``computed``
     the paper prints no number. The row may carry a ``reference`` (a value optocell must
-    reproduce by another route, e.g. the closed form for an FE value, or the stored legacy
-    FEniCS result) with its ``ref_tol``.
+    reproduce by another route, e.g. the closed form for an FE value) with its ``ref_tol``, or
+    a bound (``upper``/``lower``, e.g. an error norm, or a p-value the sample is built to give);
+    outside it the row is ``failed``. Without either, the row is only reported.
 ``failed``
     everything else: a value outside its documented tolerance (a non-finite value, too).
 
@@ -82,8 +83,11 @@ class Row:
     mesh: str = ""  #: the mesh a value was computed on (FE rows)
 
     def to_dict(self) -> dict:
+        """The row for JSON (a non-finite optocell value, always ``failed``, becomes None)."""
         d = asdict(self)
         d.pop("_expect")
+        if not math.isfinite(self.optocell):
+            d["optocell"] = None
         return d
 
     def broken(self, value: float) -> "Row":
@@ -141,7 +145,7 @@ def judge(section: str, quantity: str, paper_text: Optional[str], value: float, 
         rd, status, rule, cmp = _computed(value, expect)
     else:
         (rd, status, rule), cmp = _against_paper(value, paper_text, expect), "paper"
-    if status == "deviation":
+    if status == "deviation" and not note.startswith(expect.deviation):
         note = f"{expect.deviation}. {note}" if note else expect.deviation
     return Row(section, quantity, None if paper_text is None else float(paper_text), value, rd, status, note,
                paper_text, rule, cmp, figure, mesh, expect)
