@@ -333,6 +333,9 @@ FIT_UNSET = (("fit", None), ("batch", None), ("conditions", None))
 DECAY, ENERGY, ACTIN, ADHESION, IMAGES, SAMPLES = ("analyze decay", "analyze energy", "analyze actin",
                                                    "analyze adhesion", "analyze images", "analyze samples")
 ANALYZE = (DECAY, ENERGY, ACTIN, ADHESION, IMAGES, SAMPLES)
+#: ``optocell reproduce`` (issue 23) and its sections (optocell.reproduce.SECTIONS; a test keeps them equal)
+REPRO = ("reproduce",)
+REPRO_SECTIONS = ("4", "8", "T2", "T3", "T4", "9", "10", "11", "S1")
 #: the entry kinds of the disk cache (optocell.cache.load_or_build callers; legacy: files of optocell 0.1)
 CACHE_KINDS = ("mesh", "ops", "adhq", "reduced", "legacy")
 
@@ -523,12 +526,12 @@ OPTIONS = [
            "adhesion: intensity subtracted before integrating", (ADHESION, IMAGES), "analysis"),
     # output
     Option("out", "--out", "out", "path", None, None, "output folder (see the command's description for its files)",
-           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo") + PAT + ANALYZE, "output",
+           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo") + PAT + ANALYZE + REPRO, "output",
            required=("batch", "sweep", SAMPLES) + PAT, defaults=(("demo", "optocell-demo"),),
            variants=(variant("pattern export", help="output file (.geojson); a file, not a folder"),)),
     Option("overwrite", "--overwrite", "overwrite", "bool", False, None,
            "replace the output of an earlier run in --out; files optocell did not write are kept",
-           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo") + PAT + ANALYZE, "output",
+           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo") + PAT + ANALYZE + REPRO, "output",
            # reliability (issue 20 item 3): pattern export refuses an existing file without it
            variants=(variant("pattern export", help="replace an existing --out file"),)),
     Option("force", "--force", "force", "bool", False, None,
@@ -536,7 +539,9 @@ OPTIONS = [
            ("static", "simulate", "fit", "batch", "sweep", "init", "pattern show") + ANALYZE[:-1], "output",
            variants=(variant("init", help="overwrite an existing file"),)),
     Option("json", "--json", "json", "bool", False, None, "print the result as one JSON object",
-           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo", "cache") + PAT + ANALYZE, "output"),
+           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo", "cache") + PAT + ANALYZE + REPRO, "output",
+           variants=(variant("reproduce", help="print the rows as a JSON list (each with section, quantity, paper, "
+                                               "optocell, rel_diff, status, note, ...)"),)),
     Option("seed", "--seed", "seed", "int", 1, "[0, inf)", "noise seed for the synthetic data", ("demo",), "command"),
     Option("for_command", "--for", "for_command", "str", "simulate", ("simulate", "static"),
            "which command the template is for", ("init", "validate-config"), "command",
@@ -551,9 +556,15 @@ OPTIONS = [
            ("simulate",), "output"),
     Option("no_plot", "--no-plots", "no_plot", "bool", False, None,
            "do not draw or write the PNG figures (scripted runs: no matplotlib import); alias --no-plot",
-           ("static", "simulate", "fit", "batch", "sweep"), "output", aliases=("--no-plot",)),
+           ("static", "simulate", "fit", "batch", "sweep") + REPRO, "output", aliases=("--no-plot",)),
     Option("no_progress", "--no-progress", "no_progress", "bool", False, None, "no progress bar",
            ("simulate", "batch", "sweep"), "output"),
+    # -- reproduce (issue 23)
+    Option("section", "--section", "sections", "list", None, REPRO_SECTIONS,
+           "sections of the supplement to reproduce, the flag repeated or comma-separated (default: all; 8 is "
+           "Table 1 with Section 8, S1 the Fig. S1 analyses)", REPRO, "command"),
+    Option("quiet", "--quiet", "quiet", "bool", False, None, "no progress bar on stderr", REPRO,
+           "command"),
     # engine
     Option("scheduler", "--scheduler", "scheduler", "str", None, None,
            "'local' (Dask LocalCluster), tcp://HOST:PORT (running Dask scheduler) or 'serial'; default: local "
