@@ -778,12 +778,17 @@ def fit_photoactivation(curve, forward: Forward, profile: str = "double-sigmoid"
 STRESS_MAX_KPA = 1e6
 
 
+class StressRangeError(InputError):
+    """A fit whose stresses leave the trusted range (``--select`` records the combination as
+    failed and goes on; refused if every combination fails so)."""
+
+
 def _check_stress_range(sigma_back_kPa: float, sigma_max_kPa: float) -> None:
     """Refuse a fit whose stresses leave the stress range (``fit --lp 1e4`` reported σ_back 2.9e6
     kPa with exit 0): the inputs, most often l_p far beyond the pattern, cannot describe the data."""
     worst = max(abs(float(sigma_back_kPa)), abs(float(sigma_max_kPa)))
     if worst > STRESS_MAX_KPA or not math.isfinite(worst):
-        raise InputError(f"lp: the fit needs stresses of {worst:.3g} kPa (σ_back {sigma_back_kPa:.3g}, σ_max "
+        raise StressRangeError(f"lp: the fit needs stresses of {worst:.3g} kPa (σ_back {sigma_back_kPa:.3g}, σ_max "
                          f"{sigma_max_kPa:.3g} kPa), beyond the stress range [-{STRESS_MAX_KPA:g}, {STRESS_MAX_KPA:g}] "
                          "kPa: check `lp` (an l_p far beyond the pattern leaves the substrate almost no energy) and "
                          "the energy unit of the data")

@@ -92,6 +92,7 @@ def select_models(curve, trace, laws: Sequence[str] = FIT_LAWS, profiles: Sequen
     profiles = [check_profile(x) for x in profiles]
     done = {(f.law, f.profile_name): f for f in (precomputed or [])}
     fits, failed = [], []
+    out_of_range = None
     for law in laws:
         fwd, base = (forwards or {}).get(law, (None, None))
         for prof in profiles:
@@ -109,11 +110,16 @@ def select_models(curve, trace, laws: Sequence[str] = FIT_LAWS, profiles: Sequen
             except (ArithmeticError, ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
                 from ..errors import InputError
 
-                if isinstance(exc, InputError):
+                from .photoactivation import StressRangeError
+
+                if isinstance(exc, InputError) and not isinstance(exc, StressRangeError):
                     raise
+                out_of_range = exc if isinstance(exc, StressRangeError) else out_of_range
                 log.warning("selection: %s + %s failed: %s", law, prof, exc)
                 failed.append({"model": law, "profile": prof, "error": f"{type(exc).__name__}: {exc}"})
     if not fits:
+        if out_of_range is not None:
+            raise out_of_range
         raise RuntimeError("model selection: every combination failed")
     fits.sort(key=lambda f: (_finite(f.statistics["aic"]), _finite(f.statistics["bic"])))
     excluded = [{"model": k, "reason": v} for k, v in EXCLUDED_LAWS.items()]
