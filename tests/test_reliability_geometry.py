@@ -125,9 +125,9 @@ def test_three_d_positions_and_a_bad_default_motor_are_named(tmp_path):
 
 
 def test_unreadable_pattern_file_is_an_input_error(tmp_path, monkeypatch):
-    from optocell.io import geojson
+    from optocell import inputfiles
 
     f = _file(tmp_path / "a.geojson", [[_square(0.0, 15.0)]])
-    monkeypatch.setattr(geojson.os, "access", lambda *a, **k: False)  # as chmod 000 for a non-root user
+    monkeypatch.setattr(inputfiles.os, "access", lambda *a, **k: False)  # as chmod 000 for a non-root user
     with pytest.raises(InputError, match=r"cannot read .* \(permission denied\)"):
         read_pattern_file(f)

@@ -219,7 +219,7 @@ def plan_mesh(pattern: Pattern, mesh_size_um: Optional[float] = None, pa_region:
     if mesh_size_um is None and rc is not None and h > CURVE_LIMIT * rc:
         # small curved cells: straight boundary elements lose ~0.16 (h/r)² of U_s (disc of 10 µm²
         # at 0.7 µm: -2.4 %), so the default mesh follows the curvature (h = CURVE_FACTOR·r)
-        h = CURVE_FACTOR * rc
+        h = max(CURVE_FACTOR * rc, CURVE_MIN_H_UM)  # (not below 50 nm: such a cell is refused by the size bound)
         refine = None if refine is None or refine[0] <= h else (refine[0], max(refine[1], 1.5 * h), refine[2])
     R = math.sqrt(pattern.cell_area_um2 / math.pi)
     if h > R / 2:
@@ -239,6 +239,8 @@ def plan_mesh(pattern: Pattern, mesh_size_um: Optional[float] = None, pa_region:
 #: -1.5e-2 / -3.6e-3 / -8.1e-4), ~9 800 DOFs each; 1000 µm² unchanged at -1.5e-4
 CURVE_FACTOR = 0.03
 CURVE_LIMIT = 0.04
+#: the smallest boundary element the default mesh refines to [µm] (a disc of 10 µm² needs 0.054)
+CURVE_MIN_H_UM = 0.05
 
 
 def min_curve_radius(pattern: Pattern) -> Optional[float]:
