@@ -68,3 +68,35 @@ def test_cli_pattern_show_of_a_slender_rectangle_is_one_line_fast(tmp_path, caps
     assert time.perf_counter() - t0 < 20
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "(estimate)" in err[0] and "--force" in err[0]
+
+
+def test_long_meshing_shows_progress_through_the_cli_hook(monkeypatch):
+    import contextlib
+
+    from optocell import resources
+    from optocell.mesh import build_mesh
+
+    seen = []
+
+    @contextlib.contextmanager
+    def recorder(what, estimate_s):
+        seen.append((what, estimate_s))
+        yield
+
+    monkeypatch.setenv("OPTOCELL_CACHE_DIR", "off")
+    monkeypatch.setattr(resources, "SECONDS_PER_DOF_STATIC", 1e-2)  # this small mesh now "takes" > 2 s
+    resources.set_progress(recorder)
+    try:
+        with allow_large():
+            build_mesh(make_pattern("square", 431.0), 3.0)
+    finally:
+        resources.set_progress(None)
+    assert len(seen) == 1 and seen[0][0] == "meshing square" and seen[0][1] > 2.0
+
+
+def test_elapsed_bar_ticks_and_closes(capsys):
+    from optocell.cli.common import ElapsedBar
+
+    with ElapsedBar("meshing h", 3.0) as bar:
+        time.sleep(0.7)
+    assert bar.bar.n > 0 and not bar.thread.is_alive()

@@ -164,7 +164,11 @@ def _build_cached(pattern: Pattern, h: float, pa_region: Optional[PARegion], gra
     key = hashlib.sha256("|".join(ident).encode()).hexdigest()[:20]  # Mesh.key: the same inputs
 
     def build() -> dict:
-        points, triangles = _gmsh_triangulate(pattern, h, pa_region, grading, refine=refine)
+        from .resources import long_task, mesh_seconds
+
+        est = mesh_seconds(estimate_mesh(pattern, h, grading, refine, pa_region), n_vertices(pattern))
+        with long_task(f"meshing {pattern.name}", est):  # a progress display (CLI) when estimated > 2 s
+            points, triangles = _gmsh_triangulate(pattern, h, pa_region, grading, refine=refine)
         return {"points": points, "triangles": triangles}
 
     z = load_or_build("mesh", parts, build, decode=_mesh_arrays_ok,

@@ -103,11 +103,17 @@ SECONDS_PER_VERTEX2 = 1.2e-6
 ANNOUNCE_S = 20.0
 
 
+def mesh_seconds(estimate: dict, n_vertices: int) -> float:
+    """Estimated time [s] of meshing and a static solve (see the constants above)."""
+    n = float(estimate["n_dofs"])
+    return n * SECONDS_PER_DOF_STATIC * max(1.0, n / 1e5) ** 0.2 + SECONDS_PER_VERTEX2 * float(n_vertices) ** 2
+
+
 def check_mesh_time(estimate: dict, n_vertices: int) -> float:
     """Refuse a mesh (+ static solve) estimated to take longer than MAX_ESTIMATED_S unless forced;
     announce one longer than ANNOUNCE_S. Returns the estimate [s]."""
     n = float(estimate["n_dofs"])
-    t = n * SECONDS_PER_DOF_STATIC * max(1.0, n / 1e5) ** 0.2 + SECONDS_PER_VERTEX2 * float(n_vertices) ** 2
+    t = mesh_seconds(estimate, n_vertices)
     verts = f" of a pattern with {n_vertices} vertices" if n_vertices > 100 else ""
     what = (f"meshing and solving ~{estimate['n_triangles']:.3g} triangles ({n:.3g} DOFs){verts} would take "
             f"~{t:.3g} s (estimate)")
@@ -120,6 +126,29 @@ def check_mesh_time(estimate: dict, n_vertices: int) -> float:
     elif t > ANNOUNCE_S:
         log.warning("mesh: %s", what)
     return t
+
+
+#: the progress display of long tasks, set by the command line (None: library use, no display)
+_PROGRESS = None
+
+
+def set_progress(factory) -> None:
+    """``factory(what, estimate_s)`` → a context manager showing progress while a long task runs
+    (the CLI's elapsed-time bar on stderr); None switches the display off."""
+    global _PROGRESS
+    _PROGRESS = factory
+
+
+@contextlib.contextmanager
+def long_task(what: str, estimate_s: float) -> Iterator[None]:
+    """Run a block that may take ``estimate_s`` seconds: with a progress display when one is set
+    and the estimate is over 2 s (gmsh gives no progress of its own)."""
+    factory = _PROGRESS
+    if factory is None or not estimate_s > 2.0:
+        yield
+        return
+    with factory(what, float(estimate_s)):
+        yield
 
 
 #: full FE time stepping: measured ~1.2e-7 s per DOF and step (6.8k DOFs, 0.85 ms per step)
@@ -173,6 +202,6 @@ def check_image_file(path, field: str) -> None:
 
 
 __all__ = ["allow_large", "memory_limit_bytes", "check_memory", "check_mesh_memory", "check_image_file", "image_shape",
-           "check_time_steps", "SECONDS_PER_DOF_STEP", "MAX_ESTIMATED_S", "check_mesh_time",
+           "check_time_steps", "SECONDS_PER_DOF_STEP", "MAX_ESTIMATED_S", "check_mesh_time", "long_task", "set_progress", "mesh_seconds",
            "SECONDS_PER_DOF_STATIC", "SECONDS_PER_VERTEX2",
            "BYTES_PER_DOF", "BYTES_PER_PIXEL"]

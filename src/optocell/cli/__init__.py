@@ -134,6 +134,7 @@ def _main(argv: list, command) -> int:
 
     log_fields_as_flags(table_command(args))  # library log lines name fields, the CLI shows flags
     previous = _catch_sigterm()
+    _show_progress(args)
     try:
         from ..resources import allow_large
         from ..specs.conflicts import check_conflicts
@@ -173,8 +174,22 @@ def _main(argv: list, command) -> int:
         from ..io.atomic import release_all_outputs
 
         _restore_sigterm(previous)
+        from ..resources import set_progress
+
+        set_progress(None)
         release_all_outputs()
         log_fields_as_flags(None)
+
+
+def _show_progress(args) -> None:
+    """Elapsed-time bars for long meshing on a terminal (not with --json, --no-progress, --quiet)."""
+    from ..resources import set_progress
+
+    quiet = any(getattr(args, k, False) for k in ("json", "no_progress", "quiet"))
+    if not quiet and sys.stderr.isatty():
+        from .common import ElapsedBar
+
+        set_progress(ElapsedBar)
 
 
 class Terminated(KeyboardInterrupt):

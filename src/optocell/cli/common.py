@@ -69,3 +69,37 @@ class Progress:
     def close(self):
         if self.bar is not None:
             self.bar.close()
+
+
+class ElapsedBar:
+    """A tqdm bar of elapsed against estimated seconds, ticked by a thread, for a task that reports
+    no progress of its own (gmsh meshing); see :func:`optocell.resources.long_task`."""
+
+    def __init__(self, what: str, estimate_s: float):
+        self.what, self.estimate = what, estimate_s
+
+    def __enter__(self):
+        import threading
+        import time
+
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=round(self.estimate, 1), unit="s", desc=f"{self.what} (estimate)", leave=False,
+                        bar_format="{desc}: {n:.0f}/{total:.0f} s |{bar}|")
+        self.stop = threading.Event()
+        t0 = time.monotonic()
+
+        def tick():
+            while not self.stop.wait(0.5):
+                self.bar.n = min(time.monotonic() - t0, self.bar.total)
+                self.bar.refresh()
+
+        self.thread = threading.Thread(target=tick, daemon=True)
+        self.thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self.stop.set()
+        self.thread.join()
+        self.bar.close()
+        return False
