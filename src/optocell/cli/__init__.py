@@ -38,7 +38,29 @@ class _Parser(argparse.ArgumentParser):
     """argparse that reports bad options as one line with exit status 1."""
 
     def error(self, message):  # noqa: D401
-        self.exit(1, f"optocell: error: {message}\n")
+        self.exit(1, f"optocell: error: {message}{self._did_you_mean(message)}\n")
+
+    def _did_you_mean(self, message: str) -> str:
+        """`` (did you mean --pa-time?)`` for the first unknown flag of an "unrecognized
+        arguments" message: the closest flag of this parser and its subcommands (difflib)."""
+        import difflib
+
+        prefix = "unrecognized arguments: "
+        if not message.startswith(prefix):
+            return ""
+        flag = next((w.split("=", 1)[0] for w in message[len(prefix):].split() if w.startswith("--")), None)
+        best = difflib.get_close_matches(flag, sorted(_flags(self)), n=1, cutoff=0.6) if flag else []
+        return f" (did you mean {best[0]}?)" if best else ""
+
+
+def _flags(parser) -> set:
+    """Every long flag of ``parser`` and of its subcommands' parsers."""
+    out = {s for s in parser._option_string_actions if s.startswith("--")}
+    for action in parser._actions:
+        for sub in (getattr(action, "choices", None) or {}).values() if isinstance(action, argparse._SubParsersAction) \
+                else ():
+            out |= _flags(sub)
+    return out
 
 
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:

@@ -102,4 +102,8 @@ def checked(args, command: Optional[str] = None) -> argparse.Namespace:
 
 def run_spec(args, command: str) -> RunSpec:
     """The :class:`~optocell.specs.RunSpec` of parsed arguments (defaults < preset < config < flags)."""
-    return RunSpec.from_args(args, command)
+    from ..specs.conflicts import check_resolved
+
+    run = RunSpec.from_args(args, command)
+    check_resolved(run)  # options the resolved run would not use: refused, one line
+    return run

@@ -44,6 +44,7 @@ def _values(args) -> dict:
         from ..errors import InputError
         from ..patterns import PATTERN_NAMES
 
+        src = src.strip().lower()  # names are case-insensitive (pattern show H)
         if src not in PATTERN_NAMES:
             raise InputError(f"NAME|FILE: must be a pattern name ({', '.join(PATTERN_NAMES)}), a .geojson file "
                              f"or a mask image (.png, .tif), got {src!r}")

@@ -21,7 +21,8 @@ pa_time     pa_time, pa_onset, t_pa                             as time → pa_t
 A frame column needs the frame interval (``frame_interval_s``, the CLI's
 ``--frame-interval SECONDS``): t = frame × interval. ``time_col``/``energy_col`` choose a
 column by its name as written; ``time_unit``/``energy_unit`` give the unit of a column whose
-name carries none (and override one that does, noted). std/sem columns without a unit take the
+name carries none (one that contradicts the unit in the name is refused: `--time-unit s` on a
+``time_min`` column). std/sem columns without a unit take the
 energy column's unit.
 
 All problems with the columns (missing, ambiguous, unit-less, unknown unit) are collected and
@@ -198,7 +199,7 @@ def resolve_columns(table: RawTable, opts: Optional[ReadOptions] = None, require
     :class:`InputError` listing every problem."""
     opts = opts or ReadOptions()
     header = list(table.header)
-    problems: list[str] = []
+    problems: list[str] = _renamed_units(table)
     chosen: dict = {}
     for role in list(required) + [r for r in optional if r not in required]:
         col = _choose(role, header, opts, problems, required=role in required)
@@ -211,7 +212,9 @@ def resolve_columns(table: RawTable, opts: Optional[ReadOptions] = None, require
             units[role] = u
     if problems:
         found = ", ".join(repr(h) for h in header if h)
-        raise InputError(f"{table.source}: missing column(s) or ambiguous ones: {'; '.join(problems)}; columns found: {found}")
+        what = "missing column(s) or ambiguous ones" if any(not _is_unit_conflict(p) for p in problems) \
+            else "column units contradicted"
+        raise InputError(f"{table.source}: {what}: {'; '.join(problems)}; columns found: {found}")
     values, used, conv, bad, notes = {}, {}, [], {}, []
     for role, col in chosen.items():
         canon = CANONICAL[role]
@@ -269,6 +272,10 @@ def _unit_for(role: str, col: str, opts: ReadOptions, chosen: dict, problems: li
         return None
     _, unit = split_name(col)
     given = {"time": opts.time_unit, "energy": opts.energy_unit}.get(role)
+    if given is not None and unit is not None and _same_unit(kind, unit, given) is False:
+        problems.append(f"{role}: `{role}_unit` {given!r} contradicts the unit in the column name {col!r} ({unit}); "
+                        f"drop `{role}_unit` (the name's unit is used) or rename the column")
+        return None
     if given is not None:
         unit = given
     elif unit is None and role in ("std", "sem") and "energy" in chosen:
@@ -294,6 +301,33 @@ def _unit_for(role: str, col: str, opts: ReadOptions, chosen: dict, problems: li
         problems.append(f"{role}: column {col!r} has unit {unit!r}, not an energy unit (J, mJ, µJ, nJ, pJ, fJ, aJ)")
         return None
     return ENERGY_UNITS[k], _ENERGY_UNIT_NAMES[k]
+
+
+def _is_unit_conflict(problem: str) -> bool:
+    return " contradicts the " in problem
+
+
+def _renamed_units(table: RawTable) -> list:
+    """Problems of ``columns`` replacing a header: a name whose unit contradicts the unit of the
+    file's name it replaces (``time_s`` for ``time_min``): the file says what its numbers are."""
+    out = []
+    for a, b in zip(getattr(table, "replaced_header", ()) or (), table.header):
+        ra, (_, ua), (_, ub) = role_of(a), split_name(a), split_name(b)
+        kind = KIND.get(ra) if ra is not None and ra == role_of(b) else None
+        if kind in ("time", "energy") and ua and ub and _same_unit(kind, ua, ub) is False:
+            out.append(f"`columns`: {b!r} contradicts the file's header {a!r} (unit {ua}, not {ub}); drop "
+                       "`columns` or give the names with the file's units")
+    return out
+
+
+def _same_unit(kind: str, a: str, b: str):
+    """Whether units ``a`` and ``b`` (of a time or energy column) are the same (None: one is
+    unknown, reported elsewhere)."""
+    if kind == "time":
+        fa, fb = _time_unit(a), _time_unit(b)
+    else:
+        fa, fb = ENERGY_UNITS.get(_unit_key(a)), ENERGY_UNITS.get(_unit_key(b))
+    return None if fa is None or fb is None else fa == fb
 
 
 def _numbers(raw: Sequence[str], decimal_comma: bool, factor: Fraction = Fraction(1)) -> tuple[np.ndarray, Optional[tuple]]:

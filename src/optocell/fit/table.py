@@ -65,6 +65,7 @@ class RawTable:
     decimal_comma: bool
     header_from: str  #: "file" or "columns option"
     notes: tuple = field(default_factory=tuple)
+    replaced_header: tuple = ()  #: the file's own header when ``columns=`` replaced it
 
     def info(self) -> dict:
         return {"file": self.source, "file_name": self.name, "sha256": self.sha256, "encoding": self.encoding,
@@ -227,7 +228,8 @@ def read_raw_table(path, columns: Optional[Sequence[str]] = None) -> RawTable:
     log.debug("%s: %s, delimiter %s, %d rows", name, enc, DELIMITER_NAMES[delim], len(body))
     return RawTable(source=name, name=p.name, sha256=digest, header=tuple(header), rows=tuple(map(tuple, body)),
                     lines=tuple(lines), delimiter=DELIMITER_NAMES[delim], encoding=enc, decimal_comma=decimal_comma,
-                    header_from=header_from, notes=tuple(notes))
+                    header_from=header_from, notes=tuple(notes),
+                    replaced_header=tuple(rows[0]) if names is not None and not first_numeric else ())
 
 
 def _column_names(columns, n_fields: int, name: str) -> Optional[tuple]:

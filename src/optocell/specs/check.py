@@ -29,8 +29,7 @@ def check_values(values: Mapping, command: str, where: str = "", noun: str = "op
     for k, v in values.items():
         o = T.lookup(k, command) if (k in T.BY_NAME or k in T.BY_KEY) else None
         if o is None or o.name in exclude:
-            known = ", ".join(o.key for o in T.options_for(command) if o.name not in exclude)
-            errors.append(InputError(f"{where}{k}: unknown {noun} {k!r} (known: {known})"))
+            errors.append(InputError(f"{where}{k}: unknown {noun} {k!r}{suggest(k, command, exclude)}"))
             continue
         if o.name in out:
             errors.append(InputError(f"{where}{k}: given twice (also as {o.name})"))
@@ -41,6 +40,19 @@ def check_values(values: Mapping, command: str, where: str = "", noun: str = "op
             errors.append(InputError(relabel(str(exc), f"{where}{k}")) if where or k != o.name else exc)
     raise_all(errors)
     return out
+
+
+def suggest(key, command: str, exclude: tuple = ()) -> str:
+    """One suggestion for an unknown ``key`` (the closest key or name of ``command``'s rows,
+    difflib): ``" (did you mean 'pattern'?)"``, else a pointer to where the keys are listed."""
+    import difflib
+
+    rows = [o for o in T.options_for(command) if o.name not in exclude]
+    words = {o.key: o.key for o in rows} | {o.name: o.key for o in rows}
+    best = difflib.get_close_matches(str(key), list(words), n=1, cutoff=0.6)
+    if best:
+        return f" (did you mean {words[best[0]]!r}?)"
+    return f" (optocell init --for {command} lists the keys)" if command in ("simulate", "static") else ""
 
 
 def relabel(message: str, label: str) -> str:

@@ -75,4 +75,83 @@ def check_conflicts(args) -> None:
                 raise InputError(f"{r.field}: {r.reason}")
 
 
-__all__ = ["RULES", "Rule", "check_conflicts", "given"]
+# --- records helper (issue 19 item 3, issue 20 item 18): options the resolved run does not use ---
+#: geometry options → the keyword of the named patterns' constructors (optocell.patterns.NAMED)
+PATTERN_KEYWORDS = {"size": "size_um", "aspect": "aspect", "inner_radius": "inner_radius_um",
+                    "arm_width": "arm_width_um", "hazard_outline": "outline"}
+_EXPLICIT = ("given", "config")
+
+
+def unused_options(run) -> list:
+    """``[(field, reason), ...]``: options given explicitly (flags or a config) that the resolved
+    ``run`` (a :class:`~optocell.specs.RunSpec`) would not use."""
+    from ..patterns import NAMED
+
+    v = run.values()
+    mine = [n for n in PATTERN_KEYWORDS if run.origin(n) in _EXPLICIT and v.get(n) is not None]
+    out = []
+    source = "pattern_file" if v.get("pattern_file") else "pattern_image" if v.get("pattern_image") else None
+    if source is not None:
+        out += [(n, f"has no effect with `{source}` (the file gives the geometry)") for n in mine]
+    elif v.get("pattern") in NAMED:
+        takes = NAMED[v["pattern"]][1]
+        out += [(n, f"has no effect on the {v['pattern']} pattern (it takes: "
+                    f"{', '.join(k.removesuffix('_um') for k in takes) or 'area only'})")
+                for n in mine if PATTERN_KEYWORDS[n] not in takes]
+        if "size_um" in takes and run.origin("size") in _EXPLICIT and run.origin("area") in _EXPLICIT \
+                and v.get("size") is not None:
+            out.append(("area", f"give either `area` or `size` for the {v['pattern']} pattern, not both "
+                                "(the size sets the area)"))
+    if run.origin("outline_image") in _EXPLICIT and v.get("outline_image") and not v.get("pattern_image"):
+        out.append(("outline_image", "has no effect without `pattern_image` (it is the outline of a mask)"))
+    if run.command == "static" and run.origin("pa_motor") in _EXPLICIT and v.get("pa_motor") is not None:
+        out.append(("pa_motor", "has no effect on static (no photoactivation); use it with simulate or fit"))
+    if run.command == "simulate" and run.origin("run_in") in _EXPLICIT and v.get("run_in") is not None:
+        from ..laws import LAW_CLASSES, canonical_law
+
+        law = canonical_law(v["model"])
+        if not getattr(LAW_CLASSES.get(law), "fluid", True):
+            out.append(("run_in", f"has no effect on the {law} model (only fluids, maxwell and viscous, run in "
+                                  "from rest)"))
+    return out
+
+
+#: moduli [kPa] outside which a value is most likely a unit slip (Pa or MPa typed for kPa)
+PLAUSIBLE_KPA = (0.01, 1000.0)
+_MODULI = {"E_s": "substrate Young's modulus", "E_c": "cell Young's modulus"}
+
+
+def implausible(values: dict) -> list:
+    """One warning line per modulus outside :data:`PLAUSIBLE_KPA`, naming the likely unit slip."""
+    lo, hi = PLAUSIBLE_KPA
+    out = []
+    for name, what in _MODULI.items():
+        e = values.get(name)
+        if not isinstance(e, (int, float)) or lo <= e <= hi:
+            continue
+        if e > hi:
+            slip = f"a value in Pa? ({e:g} Pa = {e / 1000:g} kPa)"
+        else:
+            slip = f"a value in MPa? ({e:g} MPa = {e * 1000:g} kPa)"
+        out.append(f"`{name}` = {e:g} kPa is outside the physiological range {lo:g}-{hi:g} kPa of a {what}; "
+                   f"{slip} The value is used as given.")
+    return out
+
+
+def check_resolved(run) -> None:
+    """Refuse the first option of :func:`unused_options` (one line naming it); log a warning per
+    implausible modulus (:func:`implausible`)."""
+    import logging
+
+    for w in implausible(run.values()):
+        logging.getLogger(__name__).warning("%s", w)
+    if run.command not in ("static", "simulate", "fit", "batch"):
+        return  # pattern show|export name their pattern by a positional argument
+    if run.command == "batch" and run.values().get("conditions"):
+        return  # a conditions map may set the pattern per condition
+    bad = unused_options(run)
+    if bad:
+        raise InputError(f"{bad[0][0]}: {bad[0][1]}")
+
+
+__all__ = ["RULES", "Rule", "check_conflicts", "check_resolved", "given", "implausible", "unused_options"]

@@ -268,12 +268,22 @@ def _convert(o: Option, value, text: bool):
     if t == "pattern":
         from ..patterns import PATTERN_NAMES
 
-        if value not in PATTERN_NAMES:
-            raise InputError(f"{o.name}: must be one of {', '.join(PATTERN_NAMES)}, got {value!r}")
-        return value
+        name = value.strip().lower()  # names are case-insensitive (--pattern H)
+        if name not in PATTERN_NAMES:
+            raise InputError(f"{o.name}: must be one of {', '.join(PATTERN_NAMES)}, got {value!r}"
+                             + _did_you_mean(name, PATTERN_NAMES))
+        return name
     if t == "path" and not value.strip():
         raise InputError(f"{o.name}: expects a file or folder path, got an empty string")
     return value
+
+
+def _did_you_mean(word: str, choices) -> str:
+    """``" (did you mean 'x'?)"`` for the closest of ``choices`` (difflib), else ``""``."""
+    import difflib
+
+    best = difflib.get_close_matches(str(word), list(choices), n=1, cutoff=0.6)
+    return f" (did you mean {best[0]!r}?)" if best else ""
 
 
 def motor_value(value, field: str = "motor"):
