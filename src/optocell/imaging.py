@@ -299,21 +299,67 @@ def mask_to_polygons(
     return result
 
 
-def mask_geometry(mask: np.ndarray, pixel_size_um: float, origin: Origin = "center", *, tolerance_px: float = 0.5,
-                  min_area_um2: float | None = None):
-    """The mask's region as one shapely (Multi)Polygon in µm, holes kept (ring masks stay
-    rings). Rings that the polygon simplification made self-touching are repaired
-    (``shapely.make_valid``)."""
+def mask_geometry(mask: np.ndarray, pixel_size_um: float, origin: Origin = "center", *,
+                  tolerance_px: float | None = None, min_area_um2: float | None = None):
+    """The mask's region as one shapely (Multi)Polygon in µm, traced **along the pixel edges**
+    (the union of the pixel squares, collinear vertices merged): a mask of N pixels has area
+    N·px² exactly, rectangles stay rectangles, holes are kept (ring masks stay rings).
+
+    Components and holes below ``min_area_um2`` (default: 10 pixel areas) are dropped as
+    specks. ``tolerance_px`` > 0 uses the smoothed iso-line contour of
+    :func:`mask_to_polygons` instead (corners cut; Douglas-Peucker at that tolerance).
+    """
     import shapely
 
-    comps = mask_to_polygons(mask, pixel_size_um, origin, tolerance_px=tolerance_px, min_area_um2=min_area_um2, with_holes=True)
-    polys = []
-    for outer, holes in comps:
-        g = shapely.Polygon(outer, holes)
-        if not g.is_valid:
-            g = shapely.make_valid(g)
-        polys.extend(q for q in shapely.get_parts(g) if q.geom_type == "Polygon" and q.area > 0)
-    return shapely.unary_union(polys)
+    if tolerance_px:
+        comps = mask_to_polygons(mask, pixel_size_um, origin, tolerance_px=tolerance_px, min_area_um2=min_area_um2,
+                                 with_holes=True)
+        polys = []
+        for outer, holes in comps:
+            g = shapely.Polygon(outer, holes)
+            if not g.is_valid:
+                g = shapely.make_valid(g)
+            polys.extend(q for q in shapely.get_parts(g) if q.geom_type == "Polygon" and q.area > 0)
+        return shapely.unary_union(polys)
+    mask = check_mask(mask, field="mask")
+    grid = PixelGrid(mask.shape, pixel_size_um, origin)
+    p = grid.pixel_size_um
+    min_area = 10.0 * p * p if min_area_um2 is None else float(min_area_um2)
+    union = shapely.union_all(_pixel_boxes(mask, grid))
+    keep = []
+    for g in shapely.get_parts(union):
+        if g.geom_type != "Polygon" or g.area < min_area:
+            continue
+        holes = [r for r in g.interiors if shapely.Polygon(r).area >= min_area]
+        keep.append(shapely.simplify(shapely.Polygon(g.exterior, holes), 0.0))  # drops collinear vertices only
+    if not keep:
+        raise InputError(f"mask: no component larger than {min_area:g} µm² (min_area_um2)")
+    log.info("mask_geometry: %d component(s) traced along pixel edges, %.6g µm²", len(keep), sum(g.area for g in keep))
+    return shapely.union_all(keep)
+
+
+def _pixel_boxes(mask: np.ndarray, grid: PixelGrid):
+    """The mask as axis-aligned boxes in µm: horizontal runs of each row, runs repeated in the
+    next rows merged into one taller box (pixel (r, c) spans its centre ± px/2)."""
+    import shapely
+
+    x0, y0 = grid._offset()
+    p = grid.pixel_size_um
+    open_runs: dict = {}  # (first col, end col) -> first row
+    boxes = []
+    H = mask.shape[0]
+    for r in range(H + 1):
+        runs = set()
+        if r < H:
+            d = np.diff(np.concatenate(([0], mask[r].astype(np.int8), [0])))
+            runs = set(zip(np.flatnonzero(d == 1).tolist(), np.flatnonzero(d == -1).tolist()))
+        for run in [k for k in open_runs if k not in runs]:
+            r0 = open_runs.pop(run)
+            boxes.append((x0 + (run[0] - 0.5) * p, y0 - (r - 0.5) * p, x0 + (run[1] - 0.5) * p, y0 - (r0 - 0.5) * p))
+        for run in runs:
+            open_runs.setdefault(run, r)
+    b = np.array(boxes, float)
+    return shapely.box(b[:, 0], b[:, 1], b[:, 2], b[:, 3])
 
 
 def mask_pattern(mask: np.ndarray, pixel_size_um: float, outline_mask: np.ndarray | None = None, origin: Origin = "center",

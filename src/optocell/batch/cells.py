@@ -106,6 +106,8 @@ def run_batch(source, out, base_options: Optional[dict] = None, conditions_map: 
     cdir.mkdir(parents=True, exist_ok=True)
     tasks = [{"cell": c.to_task(), "options": options[c.condition].to_dict()} for c in todo]
     done = [0]
+    if progress is not None and todo:
+        progress(0, len(todo))  # the bar from the start, not after the first cell (~20 s with --select)
     results = dict(reused)
 
     def on_result(i, res):
@@ -133,7 +135,9 @@ def run_batch(source, out, base_options: Optional[dict] = None, conditions_map: 
     res.written = write_tables(out, rows, options, plot=plot)
     res.written += write_cell_outputs(out, cells, results, plot=plot)
     res.wall_s = time.perf_counter() - t_start
-    manifest = {"command": "batch", "source": str(source), "condition": condition,
+    from ..io.provenance import run_record
+
+    manifest = {"command": "batch", **run_record(), "source": str(source), "condition": condition,
                 "options": {c: o.to_dict() for c, o in options.items()},
                 "options_sha256": {c: o.sha256() for c, o in options.items()},
                 "engine": res.engine, **res.summary(), "wall_s": res.wall_s, "software": software_versions()}

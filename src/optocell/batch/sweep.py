@@ -327,6 +327,10 @@ def sweep_task(task: dict) -> dict:
     out.update({"lp_effective_um": lp, "radius_um": R, "r0_over_lp": R / lp, "Y_nN_per_um3": model.Y,
                 "Y_s_nN_per_um3": model.Y_s, "cell_area_um2": system.mesh.cell_area_um2,
                 "adhesive_area_um2": system.mesh.adhesive_area_um2, "n_dofs": int(system.n_dofs)})
+    # what was simulated where it differs from the inputs: a file's pattern, the area a size gives (issue 19)
+    out[_USED["pattern"]] = pattern.name if pattern.name != v.get("pattern") else None
+    a, opt = float(pattern.cell_area_um2), v.get("area")
+    out[_USED["area_um2"]] = a if opt is None or abs(a - float(opt)) > 1e-9 * abs(float(opt)) else None
     if pattern.kind == "disc" and T > 0:
         Ub = out["baseline_strain_energy_pJ"]
         Fb = out["baseline_total_force_nN"]
@@ -374,6 +378,11 @@ def swept_inputs(runs: list) -> list:
     return out
 
 
+#: input columns of sweep.csv shown as simulated (the pattern's own name and cell area: a pattern
+#: file's, or the area a --size gives), not as the option's default
+_USED = {"pattern": "_pattern_used", "area_um2": "_area_used_um2"}
+
+
 def sweep_columns(rows: list) -> dict:
     """sweep.csv as ``{column: values}``: run, status, reason, label, inputs, summary, derived."""
     if not rows:
@@ -382,7 +391,8 @@ def sweep_columns(rows: list) -> dict:
     names = ["run", "status", "reason", "label"] + input_cols + list(SUMMARY_COLUMNS) + list(DERIVED_COLUMNS)
     cols = {}
     for n in names:
-        vals = [r["inputs"].get(n) if n in r["inputs"] else r.get(n) for r in rows]
+        vals = [r[_USED[n]] if r.get(_USED.get(n)) is not None else r["inputs"].get(n) if n in r["inputs"]
+                else r.get(n) for r in rows]
         text = any(isinstance(x, str) for x in vals)
         cols[n] = [("" if text else float("nan")) if x is None else (str(x).lower() if isinstance(x, bool) else x)
                    for x in vals]
@@ -390,7 +400,7 @@ def sweep_columns(rows: list) -> dict:
 
 
 def run_sweep(config, out, engine=None, progress: Optional[Callable[[int, int], None]] = None,
-              plot: bool = True) -> SweepResult:
+              plot: bool = True, config_file=None) -> SweepResult:
     """Run a sweep (a TOML path, a parsed config dict, or a list of runs) into ``out``.
 
     Writes ``sweep.csv`` (one row per run), ``sweep.json`` (config and engine) and the plots
@@ -398,6 +408,7 @@ def run_sweep(config, out, engine=None, progress: Optional[Callable[[int, int], 
     (discs: normalised FE baseline on the analytic ζ(x), β(x) of Fig. 1) and ``sweep_area.png``
     (baseline and peak against the cell area, when the area is swept). Everything is validated
     before anything runs or is written; a run that fails at run time is recorded with its reason.
+    ``config_file``: the file already loaded runs came from (recorded with its sha256).
     """
     from ..io.atomic import claim_output, release_output
 
@@ -410,7 +421,7 @@ def run_sweep(config, out, engine=None, progress: Optional[Callable[[int, int], 
         source = None
     else:
         runs = list(config)
-        source = None
+        source = None if config_file is None else str(config_file)
     out = Path(out)
     claim_output(out, "sweep")  # checked (writable, not someone else's) and locked before any run
     try:
@@ -422,12 +433,15 @@ def run_sweep(config, out, engine=None, progress: Optional[Callable[[int, int], 
 def _run_sweep(runs, source, out, engine, progress, plot, t_start) -> SweepResult:
     from .. import __version__
     from ..io.atomic import staged_dir, write_bytes, write_csv, write_json
+    from ..io.provenance import file_sha256, run_record
     from .engine import SerialEngine, TaskError, run_tasks
 
     engine = engine or SerialEngine()
     tasks = [{"options": r["options"]} for r in runs]
     rows = [None] * len(runs)
     done = [0]
+    if progress is not None and runs:
+        progress(0, len(runs))  # the bar from the start
 
     def on_result(i, res):
         base = {"run": runs[i]["run"], "label": runs[i]["label"], "inputs": runs[i]["inputs"]}
@@ -460,7 +474,9 @@ def _run_sweep(runs, source, out, engine, progress, plot, t_start) -> SweepResul
             written.append(write_bytes(tmp / name, data))
         res.wall_s = time.perf_counter() - t_start
         written.append(write_json(tmp / "sweep.json", {
-            "command": "sweep", "config": source, "swept": swept,
+            "command": "sweep", **run_record(), "config": source,
+            "config_sha256": file_sha256(source) if isinstance(source, str) and Path(source).is_file() else None,
+            "swept": swept,
             "runs": [{k: r[k] for k in ("run", "label", "options")} for r in runs],
             "engine": res.engine, **res.summary(), "wall_s": res.wall_s, "optocell": __version__}))
     res.written = [out / Path(w).name for w in written]

@@ -14,7 +14,13 @@ CELL_COLUMNS = (("cell_id", "condition") + PARAMETERS + tuple(f"{p}_stderr" for 
                 + ("status", "reason"))
 #: further columns of cells.csv (after the contract columns)
 EXTRA_COLUMNS = ("n_points", "model", "profile", "pattern", "area_um2", "lp_um", "motor", "drift_pJ_per_s",
-                 "drift_stderr_pJ_per_s", "residuals_systematic", "aic_winner", "n_warnings", "warnings")
+                 "drift_stderr_pJ_per_s", "residuals_systematic", "aic_winner", "n_warnings", "warnings",
+                 # the fitted system's geometry (area_um2 above is its cell area, issue 19)
+                 "adhesive_area_um2", "size_um", "arm_width_um", "pa_motor", "lp_source", "pattern_file_sha256")
+
+
+_TEXT = ("cell_id", "condition", "status", "reason", "model", "profile", "pattern", "motor", "residuals_systematic",
+         "aic_winner", "pa_motor", "lp_source", "pattern_file_sha256")
 
 
 def cell_columns(rows: list) -> dict:
@@ -31,8 +37,7 @@ def cell_columns(rows: list) -> dict:
             if isinstance(v, bool):
                 v = str(v).lower()
             if v is None:
-                v = "" if k in ("cell_id", "condition", "status", "reason", "model", "profile", "pattern", "motor",
-                                "residuals_systematic", "aic_winner") else float("nan")
+                v = "" if k in _TEXT else float("nan")
             vals.append(v)
         cols[k] = vals
     return cols
@@ -46,7 +51,7 @@ def condition_columns(rows: list, options: Optional[dict] = None) -> dict:
     conds = list(dict.fromkeys(r["condition"] for r in rows))
     cols: dict = {"condition": conds, "n_cells": [], "n_ok": [], "n_failed": []}
     if options:
-        cols.update({"pattern": [], "area_um2": [], "lp_um": []})
+        cols.update({"pattern": [], "area_um2": [], "lp_um": [], "adhesive_area_um2": []})
     for p in PARAMETERS:
         cols[f"{p}_mean"] = []
         cols[f"{p}_std"] = []
@@ -58,9 +63,12 @@ def condition_columns(rows: list, options: Optional[dict] = None) -> dict:
         cols["n_failed"].append(len(rs) - len(ok))
         if options:
             o = options.get(c)
-            cols["pattern"].append(o.pattern if o else "")
-            cols["area_um2"].append(o.area_um2 if o else float("nan"))
+            fitted = next((r for r in ok if r.get("area_um2") is not None and r.get("adhesive_area_um2") is not None),
+                          None)  # the fitted system's pattern and areas, not the option defaults
+            cols["pattern"].append(fitted["pattern"] if fitted else o.pattern if o else "")
+            cols["area_um2"].append(fitted["area_um2"] if fitted else o.area_um2 if o else float("nan"))
             cols["lp_um"].append(o.lp_um if o and o.lp_um is not None else float("nan"))
+            cols["adhesive_area_um2"].append(fitted["adhesive_area_um2"] if fitted else float("nan"))
         for p in PARAMETERS:
             v = np.array([r[p] for r in ok if r.get(p) is not None], dtype=float)
             cols[f"{p}_mean"].append(float(v.mean()) if v.size else float("nan"))
@@ -120,7 +128,7 @@ def read_cells_csv(path) -> list:
     """Read a ``cells.csv`` back as a list of dicts (numbers as float, NaN for empty)."""
     with open(path, newline="", encoding="utf-8") as f:
         rows = list(csv.DictReader(f))
-    text = {"cell_id", "condition", "status", "reason", "model", "profile", "pattern", "motor", "warnings"}
+    text = set(_TEXT) | {"warnings"}
     out = []
     for r in rows:
         d = {}

@@ -44,10 +44,11 @@ def cell_task(task: dict) -> dict:
     trace = fit_trace(opts)
     kw = dict(dt_max_s=o["dt_max_s"], lp_um=o["lp_um"], lp_stderr_um=o["lp_stderr_um"], lp_source=o["lp_source"],
               free_background=o["free_background"], absolute_sigma=o["absolute_sigma"], drift=opts.drift,
-              pulse_onsets_s=opts.pulse_onsets_s)
+              pulse_onsets_s=opts.pulse_onsets_s, tried=("select",) if opts.select else ())
     forwards: dict = {}  # the fitted law's forward model and baseline, reused by the selection
     fit = fit_curve(curve, trace, o["model"], o["profile"], start=o["start"], quiet=True, forwards=forwards, **kw)
     res = _result(c, o, fit, curve)
+    res.update(_geometry(trace, opts))  # what was fitted: the system's pattern and areas
     if opts.select:
         from ..fit.selection import select_models
 
@@ -72,7 +73,7 @@ def _result(c: dict, o: dict, fit, curve) -> dict:
                 "n_params": int(st["n_params"])})
     d = fit.drift
     res.update({"model": fit.law, "profile": fit.profile_name, "pattern": o["pattern"], "area_um2": o["area_um2"],
-                "lp_um": o["lp_um"], "motor": o["motor"], "pa_time_s": curve.pa_time_s,
+                "lp_um": o["lp_um"], "lp_source": o["lp_source"], "motor": o["motor"], "pa_time_s": curve.pa_time_s,
                 "drift_pJ_per_s": None if d is None else finite_or_none(d.slope_pJ_per_s),
                 "drift_stderr_pJ_per_s": None if d is None else finite_or_none(d.stderr_pJ_per_s),
                 "residuals_systematic": bool(fit.diagnostics.systematic) if fit.diagnostics else None,
@@ -82,6 +83,20 @@ def _result(c: dict, o: dict, fit, curve) -> dict:
                           "strain_energy_pJ": [float(x) for x in curve.strain_energy_pJ],
                           "model_strain_energy_pJ": [float(x) for x in fit.model_pJ]}})
     return res
+
+
+#: geometry columns of cells.csv (from the fitted system, :func:`optocell.io.provenance.geometry_record`)
+GEOMETRY_COLUMNS = ("pattern", "area_um2", "adhesive_area_um2", "size_um", "arm_width_um", "pa_motor",
+                    "pattern_file_sha256")
+
+
+def _geometry(trace, opts) -> dict:
+    from ..io.provenance import geometry_record
+
+    values = {k: v for k, v in dict(opts.pattern_options or ()).items() if not k.endswith("_sha256")}
+    values.update({"pattern": opts.pattern, "area": opts.area_um2, "motor": opts.motor, "pa_motor": opts.pa_motor})
+    rec = geometry_record(trace.system, values)
+    return {k: rec.get(k) for k in GEOMETRY_COLUMNS}
 
 
 def finite_or_none(v):

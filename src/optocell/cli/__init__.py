@@ -31,6 +31,7 @@ SUBCOMMANDS = [
     "sweep",
     "pattern",
     "cache",
+    "rerun",
 ]
 
 
@@ -99,6 +100,9 @@ def main(argv=None) -> int:
 
     real = argv is None
     argv = sys.argv[1:] if real else list(argv)
+    from ..io.provenance import set_command_line
+
+    set_command_line(argv)  # every result file records the command line that wrote it
     figures.allow_fork(real)
     command = _subcommand_of(argv)
     if real:

@@ -14,7 +14,9 @@ mesh_size per condition:
 Outputs in --out DIR: cells/<cell_id>.json (one per cell, written as it finishes),
 cells.csv (one row per cell: parameters with the keys of ``optocell fit --json``, their
 *_stderr, rss, reduced_chi2, aic, bic, status, reason), conditions.csv (mean ± std per
-condition), parameters.png, batch.json. Re-running the same command resumes: finished cells
+condition), parameters.png, batch.json, curves/<cell_id>.csv (data, model and residual of
+every fitted cell), contact_sheet.png (data vs fit, one panel per cell) and, with --select,
+selection_<condition>.csv (every law × profile ranked per condition). Re-running the same command resumes: finished cells
 are not fitted again; cells whose options or data changed are refitted. A cell whose fit fails
 is recorded (status failed, reason) and the batch goes on.
 

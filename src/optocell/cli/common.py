@@ -47,12 +47,24 @@ def print_table(rows: dict) -> None:
         print(f"{k:<{width}}  {v}")
 
 
-class Progress:
-    """A tqdm bar created on the first update (stderr; disabled with --no-progress or --json)."""
+def is_terminal(stream=None) -> bool:
+    """Whether ``stream`` (default stderr) is a terminal: progress bars are drawn only there."""
+    stream = sys.stderr if stream is None else stream
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError, OSError):
+        return False
 
-    def __init__(self, unit: str, enabled: bool = True):
+
+class Progress:
+    """A tqdm bar on stderr, created on the first call (``progress(0, total)`` shows it at
+    once, before the first item is done); off with --no-progress/--quiet or --json, and when
+    stderr is not a terminal (tqdm is then not even imported)."""
+
+    def __init__(self, unit: str, enabled: bool = True, desc: str | None = None):
         self.unit = unit
-        self.enabled = enabled
+        self.enabled = bool(enabled) and is_terminal()
+        self.desc = desc or f"{unit}s"
         self.bar = None
         self.last = 0
 
@@ -62,10 +74,16 @@ class Progress:
         if self.bar is None:
             from tqdm import tqdm
 
-            self.bar = tqdm(total=total, unit=self.unit, desc=f"{self.unit}s", leave=False)
+            self.bar = tqdm(total=total, unit=self.unit, desc=self.desc, leave=False, file=sys.stderr)
         self.bar.update(done - self.last)
         self.last = done
+
+    def stage(self, text: str) -> None:
+        """Show what is being done now (after the bar)."""
+        if self.bar is not None:
+            self.bar.set_postfix_str(text, refresh=True)
 
     def close(self):
         if self.bar is not None:
             self.bar.close()
+            self.bar = None

@@ -59,25 +59,38 @@ def run(args) -> int:
 def _run(args, spec, out, figures) -> int:
     from ..fit.data import read_curve
     from ..fit.photoactivation import fit_curve
-    from ..io.provenance import software_versions
+    from ..io.provenance import run_record, software_versions
     from ..specs.fitting import fit_settings, fit_trace, require_lp
 
     opts, decay = fit_settings(spec)
     curve = read_curve(args.data, pa_time_s=_pa_time(opts), condition=spec.fit.condition,
                        options=opts.read_options())
     require_lp(opts)
+    bar = _progress(spec, opts)
     trace = fit_trace(opts)
+    bar(1, bar.total)
+    bar.stage(f"{opts.model} + {opts.profile}" + (" + linear drift" if opts.drift == "linear" else ""))
     kw = dict(dt_max_s=opts.dt_max_s, lp_um=opts.lp_um, lp_stderr_um=opts.lp_stderr_um, lp_source=opts.lp_source,
               decay=decay, free_background=opts.free_background, absolute_sigma=opts.absolute_sigma,
-              drift=opts.drift, pulse_onsets_s=opts.pulse_onsets_s)
+              drift=opts.drift, pulse_onsets_s=opts.pulse_onsets_s, tried=("select",) if spec.fit.select else ())
     forwards: dict = {}  # the fitted law's forward model and baseline, reused by --select
-    fit = fit_curve(curve, trace, opts.model, opts.profile, start=opts.start_dict, forwards=forwards, **kw)
+    # one message per finding: printed by _print_result, or (--json) logged once by the fit
+    fit = fit_curve(curve, trace, opts.model, opts.profile, start=opts.start_dict, forwards=forwards,
+                    quiet=not spec.output.json, **kw)
     selection = None
     if spec.fit.select:
         from ..fit.selection import select_models
 
         starts = {opts.profile: opts.start_dict} if opts.start else None
-        selection = select_models(curve, trace, starts=starts, precomputed=[fit], forwards=forwards, **kw)
+        bar(2, bar.total)
+
+        def step(law, prof):
+            bar(bar.last + 1, bar.total)
+            bar.stage(f"--select: {law} + {prof} done")
+
+        selection = select_models(curve, trace, starts=starts, precomputed=[fit], forwards=forwards, progress=step,
+                                  **kw)
+    bar.close()
 
     job = None  # the figures are drawn while the rest is assembled
     if out is not None and not spec.output.no_plot:
@@ -86,9 +99,11 @@ def _run(args, spec, out, figures) -> int:
 
     head, desc = headline(fit, selection)
     result = head.contract()
-    result.update({"model": head.law, "profile": head.profile_name, "headline": desc, "lp_um": opts.lp_um,
-                   "lp_stderr_um": opts.lp_stderr_um, "lp_source": opts.lp_source, "pattern": opts.pattern,
-                   "area_um2": opts.area_um2, "motor": opts.motor, **_orientations(trace), "preset": spec.preset,
+    geometry = _geometry(trace, opts)
+    result.update({**run_record(), "model": head.law, "profile": head.profile_name, "headline": desc,
+                   "lp_um": opts.lp_um, "lp_stderr_um": opts.lp_stderr_um, "lp_source": opts.lp_source,
+                   **geometry,
+                   "preset": spec.preset,
                    "statistics": head.to_dict()["statistics"], "warnings": head.warnings,
                    "baseline_drift": head.to_dict()["baseline_drift"],
                    "residual_diagnostics": head.to_dict()["residual_diagnostics"],
@@ -99,15 +114,29 @@ def _run(args, spec, out, figures) -> int:
 
     written = []
     if out is not None:
-        written = _write_outputs(spec, opts, args.data, curve, fit, selection, decay, software_versions(), job)
+        written = _write_outputs(spec, opts, args.data, curve, fit, selection, decay, software_versions(), job,
+                                 geometry=geometry)
         result["out"] = [str(w) for w in written]
     if spec.output.json:
         print_json(result)
         return 0
-    _print_result(result, head, selection, opts, desc)
+    _print_result(result, head, selection, opts, desc, requested=fit)
     if written:
         print(f"wrote {len(written)} file(s) to {out}: {', '.join(Path(w).name for w in written)}")
     return 0
+
+
+def _progress(spec, opts):
+    """The fit's progress bar (stderr, a terminal only; off with --json, --no-progress/--quiet):
+    the system, the requested fit, then each combination of --select."""
+    from ..fit.selection import FIT_LAWS, PROFILE_NAMES
+    from .common import Progress
+
+    bar = Progress("step", enabled=not (spec.output.json or spec.output.no_progress), desc="fit")
+    bar.total = 2 + (len(FIT_LAWS) * len(PROFILE_NAMES) - 1 if spec.fit.select else 0)
+    bar(0, bar.total)
+    bar.stage("mesh and operators")
+    return bar
 
 
 def _pa_time(opts):
@@ -117,7 +146,7 @@ def _pa_time(opts):
     return opts.pa_time_s
 
 
-def _print_result(result: dict, fit, selection, opts, desc) -> None:
+def _print_result(result: dict, fit, selection, opts, desc, requested=None) -> None:
     if selection is not None:
         print(f"headline: {desc['text']}")
     rows = {"model": fit.law, "profile": fit.profile_name, "lp_um": f"{opts.lp_um:.4g} ({opts.lp_source})"}
@@ -133,9 +162,15 @@ def _print_result(result: dict, fit, selection, opts, desc) -> None:
     if fit.local_pa:
         rows["pa_region"] = dict(opts.system).get("pa_region")
     st = fit.statistics
-    rows.update({"chi2_red": st["chi2_red"], "aic": st["aic"], "bic": st["bic"], "n_points": st["n_points"]})
+    if st.get("weighted") is False:  # no std/sem: RSS/dof in pJ², not a reduced χ²
+        rows["rss_per_dof_pJ2"] = f"{st['chi2_red']:.4g} (unweighted: no std/sem column)"
+    else:
+        rows["chi2_red"] = st["chi2_red"]
+    rows.update({"aic": st["aic"], "bic": st["bic"], "n_points": st["n_points"]})
     d = fit.diagnostics
-    if d is not None:
+    if d is not None and getattr(d, "exact", False):
+        rows["residuals"] = "exact fit (round-off level; diagnostics skipped)"
+    elif d is not None:
         rows["residuals"] = ("SYSTEMATIC misfit" if d.systematic else "noise-like") + \
             f" (runs p = {d.runs_p:.2g}, lag-1 r = {d.lag1_autocorrelation:+.2f})"
     conv = result.get("data", {}).get("conversions") or []
@@ -145,18 +180,20 @@ def _print_result(result: dict, fit, selection, opts, desc) -> None:
     if notes:
         rows["data_notes"] = "; ".join(notes)
     print_table(rows)
-    for w in fit.warnings:
-        print(f"warning: {w}")
+    for f in [fit] + ([requested] if requested is not None and requested is not fit else []):
+        for w in f.warnings:
+            print(f"warning: {f.law} + {f.profile_name} fit: {w}")
     if selection is not None:
         print("ranking (AIC, best first):")
+        q = "χ²_red" if fit.statistics.get("weighted") is not False else "RSS/dof [pJ²]"
         for r in selection.table():
             print(f"  {r['rank']}. {r['model']:<13} {r['profile']:<15} AIC {r['aic']:10.2f}  ΔAIC {r['delta_aic']:8.2f}  "
-                  f"χ²_red {r['chi2_red']:.3g}")
+                  f"{q} {r['chi2_red']:.3g}")
         for e in selection.excluded:
             print(f"  excluded: {e['model']}: {e['reason']}")
 
 
-def _write_outputs(spec, opts, data_file, curve, fit, selection, decay, versions, job=None) -> list:
+def _write_outputs(spec, opts, data_file, curve, fit, selection, decay, versions, job=None, geometry=None) -> list:
     """Build every output in memory first (``job``: the figures, being drawn meanwhile), then
     publish the folder as a whole."""
     from ..fit import presets
@@ -166,7 +203,10 @@ def _write_outputs(spec, opts, data_file, curve, fit, selection, decay, versions
     if job is None and not spec.output.no_plot:
         job = FigureProcess(inline=True).submit("optocell.fit.outputs:fit_figures", fit, curve, selection)
 
+    from ..io.provenance import run_record
+
     settings = {
+        **run_record(),
         "lp_um": opts.lp_um, "lp_stderr_um": opts.lp_stderr_um, "lp_source": opts.lp_source,
         "pattern": opts.pattern, "area_um2": opts.area_um2, "motor": opts.motor,
         "mesh_size_um": opts.mesh_size_um, "simulation_dt_max_s": opts.dt_max_s,
@@ -175,8 +215,12 @@ def _write_outputs(spec, opts, data_file, curve, fit, selection, decay, versions
         "read_options": dict(opts.read),
         "preset": spec.preset, "preset_values": presets.get(spec.preset) if spec.preset else None,
     }
+    settings.update(geometry or {})  # what the fitted system is, not the option defaults
     doc = fit_document(fit, curve, settings, selection=selection, decay=decay, versions=versions)
     doc["data"]["file"] = str(data_file)
+    hd = doc["fit"]
+    for k in ("statistics", "warnings", "baseline_drift", "residual_diagnostics"):  # as --json prints them
+        doc.setdefault(k, hd.get(k))
     head, _ = headline(fit, selection)
     cols = fit_columns(curve, head)
     pngs = {} if job is None else job.result()
@@ -186,12 +230,14 @@ def _write_outputs(spec, opts, data_file, curve, fit, selection, decay, versions
     return [out / Path(w).name for w in written]
 
 
-def _orientations(trace) -> dict:
-    """The fitted system's pattern (its own name: a file's or a mask's, not only the option) and
-    both motor tensors (background and PA), as the results record them."""
-    d = trace.system.describe()
-    out = {k: d[k] for k in ("pattern", "pa_motor", "motor_tensor", "pa_motor_tensor")}
-    out["adhesive_area_um2"] = d["adhesive_area_um2"]
-    out["cell_area_um2"] = d["cell_area_um2"]
-    return out
+def _geometry(trace, opts) -> dict:
+    """The fitted system's geometry as the results record it (:func:`optocell.io.provenance.
+    geometry_record`: its own pattern name, a file's name and sha256, size, arm width, ...,
+    cell and adhesive areas, motor and PA orientation), the same in fit.json and ``--json``."""
+    from ..io.provenance import geometry_record
 
+    values = {k: v for k, v in dict(opts.pattern_options or ()).items() if not k.endswith("_sha256")}
+    values.update({"pattern": opts.pattern, "area": opts.area_um2, "motor": opts.motor, "pa_motor": opts.pa_motor})
+    d = trace.system.describe()
+    return {**geometry_record(trace.system, values), "motor_tensor": d["motor_tensor"],
+            "pa_motor_tensor": d["pa_motor_tensor"]}

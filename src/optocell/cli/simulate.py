@@ -46,7 +46,9 @@ def _run(spec, figures) -> int:
     progress = None
     bar = None
     quiet = spec.output.no_progress or spec.output.json
-    if v["backend"] == "full" and not quiet:
+    from .common import is_terminal
+
+    if v["backend"] == "full" and not quiet and is_terminal():  # a bar on a terminal only
         from tqdm import tqdm
 
         bar = tqdm(total=protocol.n_steps + 1, unit="step", desc="simulate", leave=False)
@@ -60,7 +62,11 @@ def _run(spec, figures) -> int:
     plots = bool(spec.output.out) and not spec.output.no_plot
     job = energy_png_job(figures, tc) if plots else None  # drawn while the rest is assembled
     summary = tc.summary()
+    from ..io.provenance import geometry_record, run_record
+
+    summary.update(run_record())  # the command line that wrote it (optocell rerun)
     summary["inputs"] = spec.inputs()
+    summary["geometry"] = geometry_record(system, v)  # what was simulated (not the option defaults)
     summary["model"] = system.model.describe()
     summary["system"] = system.describe()
     summary["protocol"] = protocol.describe()

@@ -47,7 +47,11 @@ def solve_from_values(v: dict):
 def run(args) -> int:
     spec = options.run_spec(args, "static")
     res, d = solve_from_values(spec.values())
+    from ..io.provenance import geometry_record, run_record
+
+    d.update(run_record())  # the command line that wrote it (optocell rerun)
     d["inputs"] = spec.inputs()  # every option with its unit, as simulate records them (incl. --note)
+    d["geometry"] = geometry_record(res.system, spec.values())  # what was solved (not the option defaults)
     if spec.output.out:
         from ..io.atomic import staged_dir
 

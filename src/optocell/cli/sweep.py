@@ -52,7 +52,8 @@ def run(args) -> int:
     progress = Progress("run", enabled=not (spec.output.no_progress or spec.output.json))
     try:
         with make_engine(spec.engine.scheduler, spec.engine.workers) as engine:
-            res = run_sweep(runs, out, engine=engine, progress=progress, plot=not spec.output.no_plot)
+            res = run_sweep(runs, out, engine=engine, progress=progress, plot=not spec.output.no_plot,
+                            config_file=args.config)
     finally:
         progress.close()
     if spec.output.json:

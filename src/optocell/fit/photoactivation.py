@@ -672,10 +672,22 @@ def _warnings(prob: _Problem, best, u: dict, law: str, quiet: bool) -> list:
     return warns
 
 
+def unweighted_statistics(st: dict, weighted: bool) -> dict:
+    """The statistics named for what they are: without per-point std/sem the "chi2_red" key
+    (kept for old readers) is RSS/dof in pJ², not a reduced χ²; then ``rss_pJ2``,
+    ``rss_per_dof_pJ2`` and ``noise_estimate_pJ`` = √(RSS/dof) (the ±2σ band of fit.png) say
+    so, and ``weighted`` is False."""
+    if weighted:
+        return {"weighted": True}
+    q = st.get("chi2_red")
+    return {"weighted": False, "rss_pJ2": st.get("rss"), "rss_per_dof_pJ2": q,
+            "noise_estimate_pJ": math.sqrt(q) if q is not None and math.isfinite(q) and q >= 0 else None}
+
+
 def fit_photoactivation(curve, forward: Forward, profile: str = "double-sigmoid", baseline=None,
                         start: Optional[Mapping] = None, free_background: bool = False, n_polish: int = 2,
                         absolute_sigma: bool = False, max_nfev: int = 400, quiet: bool = False,
-                        pulse_onsets_s=None, drift: str = "none") -> PAFit:
+                        pulse_onsets_s=None, drift: str = "none", tried: tuple = ()) -> PAFit:
     """Fit a PA stress profile to ``curve`` (see the module docstring).
 
     ``baseline``: a :class:`~optocell.fit.baseline.BaselineFit` for this law (fitted here if
@@ -722,12 +734,16 @@ def fit_photoactivation(curve, forward: Forward, profile: str = "double-sigmoid"
     base_grid = u["sb"] ** 2 * forward.unit_grid + (dr.at(forward.t_grid) if dr else 0.0)
     U_grid = forward.energy_grid(u["sb"], u["profile"]) + (dr.at(forward.t_grid) if dr else 0.0)
     model = forward.at_data(U_grid)
-    diag = residual_diagnostics((curve.strain_energy_pJ - model) / prob.s)
+    used = tuple(dict.fromkeys(tuple(tried) + (("baseline_drift",) if linear else ())))
+    diag = residual_diagnostics((curve.strain_energy_pJ - model) / prob.s, data=curve.strain_energy_pJ,
+                                raw_residuals=curve.strain_energy_pJ - model, tried=used)
+    if diag.exact:
+        log.info("%s + %s fit: %s", forward.law, name, diag.message())
     if diag.systematic:
         warns.append(diag.message())
         log.log(logging.INFO if quiet else logging.WARNING, "%s + %s fit: %s", forward.law, name, diag.message())
     elapsed = time.perf_counter() - t_begin
-    st = u["stats"]
+    st = {**u["stats"], **unweighted_statistics(u["stats"], curve.sigma_pJ is not None)}
     log.info("%s + %s: cost %.6g, aic %.4g, %d evaluations, %.3f s", forward.law, name, best.cost, st["aic"], nfev,
              elapsed)
     se = u["se"]

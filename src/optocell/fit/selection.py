@@ -76,13 +76,14 @@ class Selection:
 def select_models(curve, trace, laws: Sequence[str] = FIT_LAWS, profiles: Sequence[str] = PROFILE_NAMES,
                   dt_max_s: float = 1.0, lp_um=None, lp_stderr_um=None, lp_source: str = "given", decay=None,
                   starts: Optional[dict] = None, precomputed: Optional[Sequence[PAFit]] = None, drift: str = "none",
-                  forwards: Optional[dict] = None, **kw) -> Selection:
+                  forwards: Optional[dict] = None, progress=None, **kw) -> Selection:
     """Fit every (law, profile) combination and rank by AIC.
 
     ``starts``: optional ``{profile: {param: value}}`` starting values; ``precomputed``: fits
     already done for some combinations (reused, not refitted); ``forwards``: ``{law: (Forward,
     BaselineFit)}`` already built for this curve, trace and options (as filled by
-    :func:`~optocell.fit.photoactivation.fit_curve`), reused instead of built again; ``kw`` go to
+    :func:`~optocell.fit.photoactivation.fit_curve`), reused instead of built again;
+    ``progress(law, profile)``: called after each combination fitted here; ``kw`` go to
     :func:`~optocell.fit.photoactivation.fit_photoactivation`.
     """
     from .baseline import fit_baseline
@@ -113,6 +114,8 @@ def select_models(curve, trace, laws: Sequence[str] = FIT_LAWS, profiles: Sequen
                     raise
                 log.warning("selection: %s + %s failed: %s", law, prof, exc)
                 failed.append({"model": law, "profile": prof, "error": f"{type(exc).__name__}: {exc}"})
+            if progress is not None:
+                progress(law, prof)
     if not fits:
         raise RuntimeError("model selection: every combination failed")
     fits.sort(key=lambda f: (_finite(f.statistics["aic"]), _finite(f.statistics["bic"])))

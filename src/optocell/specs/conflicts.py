@@ -79,7 +79,17 @@ def check_conflicts(args) -> None:
 #: geometry options → the keyword of the named patterns' constructors (optocell.patterns.NAMED)
 PATTERN_KEYWORDS = {"size": "size_um", "aspect": "aspect", "inner_radius": "inner_radius_um",
                     "arm_width": "arm_width_um", "hazard_outline": "outline"}
-_EXPLICIT = ("given", "config")
+
+
+def _explicit(run, name: str, v: dict) -> bool:
+    """Given as a flag, or in a config with a value other than the default (``optocell init``
+    templates list every default)."""
+    from . import table as T
+
+    o = run.origin(name)
+    if o == "given":
+        return v.get(name) is not None
+    return o == "config" and v.get(name) is not None and v.get(name) != T.defaults(run.command).get(name)
 
 
 def unused_options(run) -> list:
@@ -88,7 +98,7 @@ def unused_options(run) -> list:
     from ..patterns import NAMED
 
     v = run.values()
-    mine = [n for n in PATTERN_KEYWORDS if run.origin(n) in _EXPLICIT and v.get(n) is not None]
+    mine = [n for n in PATTERN_KEYWORDS if _explicit(run, n, v)]
     out = []
     source = "pattern_file" if v.get("pattern_file") else "pattern_image" if v.get("pattern_image") else None
     if source is not None:
@@ -98,15 +108,14 @@ def unused_options(run) -> list:
         out += [(n, f"has no effect on the {v['pattern']} pattern (it takes: "
                     f"{', '.join(k.removesuffix('_um') for k in takes) or 'area only'})")
                 for n in mine if PATTERN_KEYWORDS[n] not in takes]
-        if "size_um" in takes and run.origin("size") in _EXPLICIT and run.origin("area") in _EXPLICIT \
-                and v.get("size") is not None:
+        if "size_um" in takes and _explicit(run, "size", v) and _explicit(run, "area", v):
             out.append(("area", f"give either `area` or `size` for the {v['pattern']} pattern, not both "
                                 "(the size sets the area)"))
-    if run.origin("outline_image") in _EXPLICIT and v.get("outline_image") and not v.get("pattern_image"):
+    if _explicit(run, "outline_image", v) and not v.get("pattern_image"):
         out.append(("outline_image", "has no effect without `pattern_image` (it is the outline of a mask)"))
-    if run.command == "static" and run.origin("pa_motor") in _EXPLICIT and v.get("pa_motor") is not None:
+    if run.command == "static" and _explicit(run, "pa_motor", v):
         out.append(("pa_motor", "has no effect on static (no photoactivation); use it with simulate or fit"))
-    if run.command == "simulate" and run.origin("run_in") in _EXPLICIT and v.get("run_in") is not None:
+    if run.command == "simulate" and _explicit(run, "run_in", v):
         from ..laws import LAW_CLASSES, canonical_law
 
         law = canonical_law(v["model"])

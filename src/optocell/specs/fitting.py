@@ -23,7 +23,7 @@ from typing import Mapping, Optional
 from ..errors import InputError
 
 #: bump when the per-cell result layout or the fit procedure of the batch changes
-RESULT_VERSION = 2  # 2: model options, local PA, pulses, drift, curves, --select
+RESULT_VERSION = 3  # 2: model options, local PA, pulses, drift, curves, --select; 3: the system's geometry
 
 #: option rows that shape the fitted system beyond pattern (+ pattern_options), area, l_p, motor
 #: (+ pa_motor) and mesh size (every model option of static/simulate, local PA)
