@@ -70,7 +70,8 @@ class BatchResult:
 
 def run_batch(source, out, base_options: Optional[dict] = None, conditions_map: Optional[dict] = None,
               engine=None, condition: Optional[str] = None, retry_failed: bool = False,
-              progress: Optional[Callable[[int, int], None]] = None, plot: bool = True) -> BatchResult:
+              progress: Optional[Callable[[int, int], None]] = None, plot: bool = True,
+              time_axis: str = "s") -> BatchResult:
     """Fit every cell of ``source`` into the folder ``out`` (see the module docstring).
 
     ``base_options``: the ``optocell fit`` options by name or key with unit (see
@@ -133,7 +134,7 @@ def run_batch(source, out, base_options: Optional[dict] = None, conditions_map: 
                     "of cells.csv", n_warn, len(rows))
     res = BatchResult(out, rows, len(todo), len(reused), 0.0, engine.describe())
     res.written = write_tables(out, rows, options, plot=plot)
-    res.written += write_cell_outputs(out, cells, results, plot=plot)
+    res.written += write_cell_outputs(out, cells, results, plot=plot, time_axis=time_axis)
     res.wall_s = time.perf_counter() - t_start
     from ..io.provenance import run_record
 

@@ -92,9 +92,10 @@ def write_tables(out: Path, rows: list, options: Optional[dict] = None, plot: bo
     return written
 
 
-def write_cell_outputs(out: Path, cells: list, results: dict, plot: bool = True) -> list:
+def write_cell_outputs(out: Path, cells: list, results: dict, plot: bool = True, time_axis: str = "s") -> list:
     """Per-cell model curves ``curves/<cell>.csv`` (time_s, strain_energy_pJ,
-    model_strain_energy_pJ, residual_pJ), ``contact_sheet.png`` (one data-vs-fit panel per cell)
+    model_strain_energy_pJ, residual_pJ), ``contact_sheet.png`` (one data-vs-fit panel per cell;
+    24 a page, further pages ``contact_sheet_2.png`` ...; ``time_axis`` s, min or pa)
     and, when the cells carry a ranking (``--select``), ``selection_<condition>.csv`` (the
     combinations ranked per condition, :func:`optocell.fit.selection.rank_per_condition`)."""
     import numpy as np
@@ -118,9 +119,14 @@ def write_cell_outputs(out: Path, cells: list, results: dict, plot: bool = True)
         cols = {k: [t[k] for t in table] for k in (table[0] if table else ())}
         written.append(write_csv(out / f"selection_{safe_name(str(cond))}.csv", cols))
     if plot and rows:
-        from ..plot.batch import plot_contact_sheet, png_bytes
+        from ..plot.batch import contact_sheet_pages, plot_contact_sheet, png_bytes
 
-        written.append(write_bytes(out / "contact_sheet.png", png_bytes(plot_contact_sheet(rows))))
+        pages = contact_sheet_pages(rows)  # 24 cells a page: contact_sheet.png, contact_sheet_2.png, ...
+        for k, page in enumerate(pages, 1):
+            name = "contact_sheet.png" if k == 1 else f"contact_sheet_{k}.png"
+            label = f"page {k} of {len(pages)}" if len(pages) > 1 else ""
+            written.append(write_bytes(out / name, png_bytes(plot_contact_sheet(page, time_axis=time_axis,
+                                                                                page=label))))
     return written
 
 

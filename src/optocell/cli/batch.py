@@ -15,7 +15,8 @@ Outputs in --out DIR: cells/<cell_id>.json (one per cell, written as it finishes
 cells.csv (one row per cell: parameters with the keys of ``optocell fit --json``, their
 *_stderr, rss, reduced_chi2, aic, bic, status, reason), conditions.csv (mean ± std per
 condition), parameters.png, batch.json, curves/<cell_id>.csv (data, model and residual of
-every fitted cell), contact_sheet.png (data vs fit, one panel per cell) and, with --select,
+every fitted cell), contact_sheet.png (data vs fit, one panel per cell, 24 a page; further
+pages contact_sheet_2.png, ...) and, with --select,
 selection_<condition>.csv (every law × profile ranked per condition). Re-running the same command resumes: finished cells
 are not fitted again; cells whose options or data changed are refitted. A cell whose fit fails
 is recorded (status failed, reason) and the batch goes on.
@@ -89,7 +90,8 @@ def run(args) -> int:
             with make_engine(spec.engine.scheduler, spec.engine.workers) as engine:
                 res = run_batch(args.cells, out, base_options(spec), conditions_map=cond_map, engine=engine,
                                 condition=spec.fit.condition, retry_failed=bool(spec.fit.retry_failed),
-                                progress=progress, plot=not spec.output.no_plot)
+                                progress=progress, plot=not spec.output.no_plot,
+                                time_axis=spec.output.time_axis or "s")
             folder.keep(batch_files(out, res))
     finally:
         progress.close()

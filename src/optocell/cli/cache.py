@@ -1,4 +1,10 @@
-"""``optocell cache info|clear``: the persistent cache of meshes, operators and reduced models."""
+"""``optocell cache info|clear``: the persistent cache of meshes, operators and reduced models.
+
+Kinds of entries (``--kind``): ``mesh`` gmsh meshes of a pattern and mesh size; ``ops`` the
+assembled P2 operators of a mesh and model (stiffness K, foundation M_Y, unit loads); ``adhq``
+the quadrature of the adhesive region of a mesh (points and weights, reused by every model on
+it); ``reduced`` the Ritz modes of a reduced time-course model; ``legacy`` files of optocell 0.1.
+"""
 
 from __future__ import annotations
 
@@ -66,13 +72,20 @@ def run(args) -> int:
     if not rows:
         print("empty")
         return 0
-    extra = "  bad" if args.verify else ""
-    print(f"{'kind':<10} {'entries':>8} {'size':>10}  newest (UTC){extra}")
+    extra = f"  {'bad':>5}" if args.verify else ""
+    print(f"{'kind':<10} {'entries':>8} {'size':>10}  {'newest (UTC)':<20}{extra}  what")
     for r in rows:
-        bad = f"  {r.get('bad_entries', '-')}" if args.verify else ""
-        print(f"{r['kind']:<10} {r['entries']:>8} {_size(r['bytes']):>10}  {r['newest_utc'] or '-'}{bad}")
+        bad = f"  {r.get('bad_entries', '-'):>5}" if args.verify else ""
+        print(f"{r['kind']:<10} {r['entries']:>8} {_size(r['bytes']):>10}  {r['newest_utc'] or '-':<20}{bad}  "
+              f"{KIND_HELP.get(r['kind'], '')}")
     print(f"{'total':<10} {total_n:>8} {_size(total_b):>10}")
     return 0
+
+
+#: what each kind of entry holds (the last column of ``cache info``)
+KIND_HELP = {"mesh": "gmsh meshes (pattern, mesh size)", "ops": "assembled FE operators (K, M_Y, unit loads)",
+             "adhq": "adhesive-region quadrature of a mesh", "reduced": "reduced time-course models (Ritz modes)",
+             "legacy": "files of optocell 0.1"}
 
 
 def _size(n: int) -> str:

@@ -92,14 +92,15 @@ def _run(args, spec, out, figures) -> int:
                                   **kw)
     bar.close()
 
+    geometry = _geometry(trace, opts)
+    fig_kw = _figure_kw(spec, args.data, geometry, opts)
     job = None  # the figures are drawn while the rest is assembled
     if out is not None and not spec.output.no_plot:
-        job = figures.submit("optocell.fit.outputs:fit_figures", fit, curve, selection)
+        job = figures.submit("optocell.fit.outputs:fit_figures", fit, curve, selection, **fig_kw)
     from ..fit.outputs import headline
 
     head, desc = headline(fit, selection)
     result = head.contract()
-    geometry = _geometry(trace, opts)
     result.update({**run_record(), "model": head.law, "profile": head.profile_name, "headline": desc,
                    "lp_um": opts.lp_um, "lp_stderr_um": opts.lp_stderr_um, "lp_source": opts.lp_source,
                    **geometry,
@@ -115,7 +116,7 @@ def _run(args, spec, out, figures) -> int:
     written = []
     if out is not None:
         written = _write_outputs(spec, opts, args.data, curve, fit, selection, decay, software_versions(), job,
-                                 geometry=geometry)
+                                 geometry=geometry, fig_kw=fig_kw)
         result["out"] = [str(w) for w in written]
     if spec.output.json:
         print_json(result)
@@ -193,7 +194,8 @@ def _print_result(result: dict, fit, selection, opts, desc, requested=None) -> N
             print(f"  excluded: {e['model']}: {e['reason']}")
 
 
-def _write_outputs(spec, opts, data_file, curve, fit, selection, decay, versions, job=None, geometry=None) -> list:
+def _write_outputs(spec, opts, data_file, curve, fit, selection, decay, versions, job=None, geometry=None,
+                   fig_kw=None) -> list:
     """Build every output in memory first (``job``: the figures, being drawn meanwhile), then
     publish the folder as a whole."""
     from ..fit import presets
@@ -201,7 +203,8 @@ def _write_outputs(spec, opts, data_file, curve, fit, selection, decay, versions
     from ..io.atomic import staged_dir
 
     if job is None and not spec.output.no_plot:
-        job = FigureProcess(inline=True).submit("optocell.fit.outputs:fit_figures", fit, curve, selection)
+        job = FigureProcess(inline=True).submit("optocell.fit.outputs:fit_figures", fit, curve, selection,
+                                                **(fig_kw or {}))
 
     from ..io.provenance import run_record
 
@@ -228,6 +231,14 @@ def _write_outputs(spec, opts, data_file, curve, fit, selection, decay, versions
     with staged_dir(out, "fit") as tmp:  # published as a whole: no stale selection.* or fit.png
         written = write_fit_outputs(tmp, doc, cols, pngs, selection)
     return [out / Path(w).name for w in written]
+
+
+def _figure_kw(spec, data_file, geometry: dict, opts) -> dict:
+    """What fit.png names (data file, pattern, l_p) and its time axis."""
+    from ..fit.outputs import figure_context
+
+    return {"context": figure_context(Path(str(data_file)).name, geometry, opts.lp_um, opts.lp_source),
+            "time_axis": spec.output.time_axis or "s"}
 
 
 def _geometry(trace, opts) -> dict:

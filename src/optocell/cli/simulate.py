@@ -60,7 +60,9 @@ def _run(spec, figures) -> int:
         if bar is not None:
             bar.close()
     plots = bool(spec.output.out) and not spec.output.no_plot
-    job = energy_png_job(figures, tc) if plots else None  # drawn while the rest is assembled
+    fig_kw = {"time_axis": spec.output.time_axis or "pa", "pa_time_s": float(v.get("t0") or 0.0),
+              "context": _context(system, v)}
+    job = energy_png_job(figures, tc, **fig_kw) if plots else None  # drawn while the rest is assembled
     summary = tc.summary()
     from ..io.provenance import geometry_record, run_record
 
@@ -88,15 +90,23 @@ def _run(spec, figures) -> int:
     return 0
 
 
-def energy_png_job(figures, tc):
+def _context(system, v: dict) -> str:
+    """The title line of energy.png: pattern (and area), l_p and the motor."""
+    p = system.pattern
+    return (f"pattern {p.name} ({p.cell_area_um2:.4g} µm²) · l_p {system.model.penetration_length:.4g} µm · "
+            f"motor {system.describe()['motor']}")
+
+
+def energy_png_job(figures, tc, **fig_kw):
     """Start drawing energy.png of ``tc`` in ``figures`` (a :class:`~.figures.FigureProcess`;
-    in-process without one); ``.result()`` gives ``{"energy.png": bytes}``."""
+    in-process without one); ``.result()`` gives ``{"energy.png": bytes}``; ``fig_kw`` go to
+    :func:`optocell.plot.timecourse.energy_figure` (time axis, title context)."""
     # what the figure shows, nothing more: plain arrays unpickle without importing the core
     # (optocell.timecourse imports scipy.sparse) in the figure process
     light = SimpleNamespace(time_s=tc.time_s, strain_energy_pJ=tc.strain_energy_pJ,
                             sigma_act_kPa=tc.sigma_act_kPa, protocol=SimpleNamespace(law=tc.protocol.law))
     return (figures or FigureProcess(inline=True)).submit("optocell.plot.timecourse:energy_figure", light,
-                                                          name="energy.png")
+                                                          name="energy.png", **fig_kw)
 
 
 def write_outputs(out: Path, system, tc, summary, v, plots: bool = True, figures=None, job=None) -> None:

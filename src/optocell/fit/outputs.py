@@ -67,12 +67,25 @@ def fit_document(fit, curve, settings: dict, selection=None, decay=None, version
     return doc
 
 
-def fit_figures(fit, curve, selection=None) -> dict:
-    """``{"fit.png": bytes, ["selection.png": bytes]}`` (the headline fit in fit.png)."""
+def figure_context(data_name: str, geometry: dict, lp_um, lp_source: str) -> str:
+    """The line a fit figure names what it shows: file, pattern (and area), l_p and its source."""
+    pat = geometry.get("pattern", "?")
+    if geometry.get("pattern_file") or geometry.get("pattern_image"):
+        pat += f" from {Path(geometry.get('pattern_file') or geometry.get('pattern_image')).name}"
+    area = geometry.get("area_um2")
+    lp = f"l_p {lp_um:.4g} µm ({lp_source})" if lp_um is not None else "l_p ?"
+    return f"{data_name} · pattern {pat}" + (f" ({area:.4g} µm²)" if area else "") + f" · {lp}"
+
+
+def fit_figures(fit, curve, selection=None, context: str = "", time_axis: str = "s") -> dict:
+    """``{"fit.png": bytes, ["selection.png": bytes]}`` (the headline fit in fit.png);
+    ``context``: the file, pattern and l_p line of the title (:func:`figure_context`);
+    ``time_axis``: ``s``, ``min`` or ``pa`` (seconds relative to the PA onset)."""
     from ..plot.fit import plot_fit_summary, plot_selection, png_bytes
 
     head, desc = headline(fit, selection)
-    out = {"fit.png": png_bytes(plot_fit_summary(head, curve, headline=desc["text"]))}
+    out = {"fit.png": png_bytes(plot_fit_summary(head, curve, headline=desc["text"], context=context,
+                                                 time_axis=time_axis))}
     if selection is not None:
         out["selection.png"] = png_bytes(plot_selection(selection, curve))
     return out
@@ -94,4 +107,4 @@ def write_fit_outputs(out, doc: dict, cols: dict, pngs: dict, selection=None) ->
     return written
 
 
-__all__ = ["headline", "fit_columns", "fit_document", "fit_figures", "write_fit_outputs"]
+__all__ = ["headline", "fit_columns", "fit_document", "fit_figures", "figure_context", "write_fit_outputs"]

@@ -26,8 +26,11 @@ def save(ax, path: str | os.PathLike, dpi: int = 150):
     """Atomically save the figure holding ``ax`` (format from the extension)."""
     from ..io.atomic import atomic_path
 
+    from .common import keep_text_inside
+
     fig = ax.figure
     fig.tight_layout()
+    keep_text_inside(fig)  # nothing clipped
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=dpi)
     return path

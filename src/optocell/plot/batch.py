@@ -29,6 +29,28 @@ _COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:
            "tab:olive", "tab:cyan")
 
 
+#: axis labels of sweep inputs (keys of sweep.csv); other keys: see :func:`key_label`
+KEY_LABELS = {"area_um2": "cell area [µm²]", "lp_um": "$l_p$ [µm]", "sigma_back_kPa": r"$\sigma_{back}$ [kPa]",
+              "sigma0_kPa": r"$\sigma_0$ [kPa]", "E_c_kPa": "$E_c$ [kPa]", "E_s_kPa": "$E_s$ [kPa]",
+              "eta_c_kPa_s": r"$\eta_c$ [kPa·s]", "h_c_um": "$h_c$ [µm]", "h_s_um": "$h_s$ [µm]",
+              "size_um": "pattern size [µm]", "arm_width_um": "arm width [µm]", "mesh_size_um": "mesh size [µm]",
+              "t_act_s": "$t_{act}$ [s]", "tau_act_s": r"$\tau_{act}$ [s]", "k_a_nN_per_um": "$k_a$ [nN/µm]",
+              "d_um": "bond spacing d [µm]", "L_c_um": "$L_c$ [µm]", "nu_c": r"$\nu_c$", "nu_s": r"$\nu_s$",
+              "run": "run", "r0_over_lp": "$r_0/l_p$"}
+_KEY_UNITS = (("_kPa_s", "kPa·s"), ("_nN_per_um", "nN/µm"), ("_um2", "µm²"), ("_kPa", "kPa"), ("_um", "µm"),
+              ("_pJ", "pJ"), ("_nN", "nN"), ("_s", "s"))
+
+
+def key_label(key: str) -> str:
+    """A readable axis label with its unit for a table key (``sigma_back_kPa`` → σ_back [kPa])."""
+    if key in KEY_LABELS:
+        return KEY_LABELS[key]
+    for suffix, unit in _KEY_UNITS:
+        if key.endswith(suffix):
+            return f"{key[:-len(suffix)].replace('_', ' ')} [{unit}]"
+    return key.replace("_", " ")
+
+
 def _new_axes(ax, nrows=1, ncols=1, figsize=(5.0, 3.8)):
     if ax is not None:
         return ax
@@ -119,11 +141,12 @@ def plot_sweep_vs(rows, x: str, ys=("baseline_strain_energy_pJ", "peak_strain_en
             first = v if first is None else first
             lab = _SHORT.get(y, y.replace("_", " "))
             if group is not None:
-                lab = f"{lab}, {group} = {g:g}" if isinstance(g, (int, float)) else f"{lab}, {group} = {g}"
+                gl = key_label(group)
+                lab = f"{lab}, {gl} = {g:g}" if isinstance(g, (int, float)) else f"{lab}, {gl} = {g}"
             ax.plot(xs[order], v[order], styles[yi % len(styles)], color=_COLORS[gi % len(_COLORS)], ms=4,
                     label=lab, alpha=1.0 if yi == 0 else 0.75)
-    ax.set_xlabel(x)
-    ax.set_ylabel(ylabel or (ys[0] if len(ys) == 1 else "value"))
+    ax.set_xlabel(key_label(x))
+    ax.set_ylabel(ylabel or (key_label(ys[0]) if len(ys) == 1 else "value"))
     if logx:
         ax.set_xscale("log")
     ax.legend(fontsize=7)
@@ -159,9 +182,13 @@ def plot_sweep_fig1(rows, axes=None, nu_c: float | None = None):
             ax.plot(x[~iso], v[~iso], "o", mfc="none", color="tab:blue", ms=5, label="FE, other motor")
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlabel(r"$r_0 / l_p$")
-        ax.set_ylabel(lab + " (FE: normalised baseline)")
+        ax.set_xlabel(r"$r_0 / l_p$ [–]")
+        ax.set_ylabel(lab + " [–] (FE: normalised baseline)")
         ax.legend(fontsize=7)
+    ax = np.atleast_1d(axes)[0]
+    if ax.figure is not None and not ax.figure.texts:
+        ax.figure.suptitle("discs: normalised FE baseline energy ζ and force β on the closed forms (Fig. 1)",
+                           fontsize=9)
     return axes
 
 
@@ -183,42 +210,62 @@ def plot_sweep_overview(rows, swept=(), axes=None):
 
 
 __all__ = ["plot_parameter", "plot_parameter_distributions", "plot_sweep_vs", "plot_sweep_fig1",
-           "plot_sweep_overview", "png_bytes", "save"]
+           "plot_sweep_overview", "plot_contact_sheet", "contact_sheet_pages", "key_label", "png_bytes", "save",
+           "CELLS_PER_PAGE"]
 
 
 # --------------------------------------------------------------------------- contact sheet
-def plot_contact_sheet(rows, axes=None, ncols: int = 6, max_cells: int = 120):
-    """One small data-vs-fit panel per cell (batch ``contact_sheet.png``), grouped by condition.
+#: cells on one contact-sheet page (4 × 6 panels: readable at print size)
+CELLS_PER_PAGE = 24
+#: font size [pt] of the contact sheet's labels
+SHEET_FONT_PT = 8.0
+
+
+def contact_sheet_pages(rows, per_page: int = CELLS_PER_PAGE) -> list:
+    """The cells (sorted by condition and cell id) in pages of ``per_page``."""
+    rows = sorted(list(rows), key=lambda r: (str(r.get("condition")), str(r.get("cell_id"))))
+    return [rows[i:i + per_page] for i in range(0, len(rows), per_page)] or [[]]
+
+
+def plot_contact_sheet(rows, axes=None, ncols: int = 4, max_cells: int = CELLS_PER_PAGE, time_axis: str = "s",
+                       page: str = ""):
+    """One data-vs-fit panel per cell (a page of batch ``contact_sheet.png``), grouped by
+    condition, labels of :data:`SHEET_FONT_PT` pt (readable printed), the model in the title.
 
     ``rows``: per-cell result dicts with ``cell_id``, ``condition``, ``status`` and ``curve``
     {time_s, strain_energy_pJ, model_strain_energy_pJ}; failed cells get an empty panel with
-    the reason, cells with a systematic misfit a red title. At most ``max_cells`` panels.
+    the reason, cells with a systematic misfit a red title. At most ``max_cells`` panels (one
+    page, :func:`contact_sheet_pages`); ``page``: e.g. "page 2 of 3" for the title.
     """
+    from .common import time_axis as _time_axis
     from .fit import plot_cell_panel
 
     rows = sorted(list(rows)[:max_cells], key=lambda r: (str(r.get("condition")), str(r.get("cell_id"))))
     n = max(len(rows), 1)
     ncols = max(1, min(ncols, n))
     nrows = int(math.ceil(n / ncols))
+    fs = SHEET_FONT_PT
+    _, tlabel = _time_axis(time_axis)
     if axes is None:
         from .common import new_figure
 
-        # fixed margins in inches, not constrained layout: the panels are all alike, and the
-        # layout solver's passes over 120 axes took half of the 5-10 s this sheet cost to draw
-        W, H = 2.1 * ncols, 1.7 * nrows + 0.4
+        # fixed margins in inches, not constrained layout: the panels are all alike
+        W, H = 2.9 * ncols + 0.3, 2.3 * nrows + 0.8
         fig, axes = new_figure(nrows, ncols, figsize=(W, H), squeeze=False)
-        fig.subplots_adjust(left=0.45 / W, right=1 - 0.1 / W, bottom=0.35 / H, top=1 - 0.5 / H, wspace=0.45,
-                            hspace=0.7)
-        fig.suptitle("batch fits: data (points) and model (line), strain energy [pJ] vs time [s]", fontsize=8,
-                     y=1 - 0.1 / H, va="top")
+        fig.subplots_adjust(left=0.7 / W, right=1 - 0.15 / W, bottom=0.55 / H, top=1 - 0.85 / H, wspace=0.45,
+                            hspace=0.85)
+        models = sorted({f"{r.get('model')} + {r.get('profile')}" for r in rows if r.get("model")})
+        title = (f"batch fits ({', '.join(models) or 'no fitted cell'}): data (points) and model (line), "
+                 f"strain energy [pJ] vs {tlabel}" + (f" · {page}" if page else ""))
+        fig.suptitle(title, fontsize=fs + 1, x=0.01, ha="left", y=1 - 0.1 / H, va="top", wrap=True)
     flat = np.asarray(axes, dtype=object).ravel()
     for ax, r in zip(flat, rows):
         curve = r.get("curve") or {}
         title = f"{r.get('condition')}: {r.get('cell_id')}"
         if r.get("status") != "ok" or not curve:
-            ax.text(0.5, 0.5, "failed\n" + str(r.get("reason", ""))[:60], ha="center", va="center", fontsize=5,
+            ax.text(0.5, 0.5, "failed\n" + str(r.get("reason", ""))[:60], ha="center", va="center", fontsize=fs,
                     transform=ax.transAxes, wrap=True)
-            ax.set_title(title, fontsize=6, color="tab:red")
+            ax.set_title(title, fontsize=fs, color="tab:red")
             ax.set_xticks([])
             ax.set_yticks([])
             continue
@@ -226,7 +273,7 @@ def plot_contact_sheet(rows, axes=None, ncols: int = 6, max_cells: int = 120):
         chi = r.get("reduced_chi2")
         plot_cell_panel(curve["time_s"], curve["strain_energy_pJ"], curve.get("model_strain_energy_pJ"), ax=ax,
                         title=title + (f" χ²={chi:.2g}" if isinstance(chi, (int, float)) else ""), bad=bad,
-                        pa_time_s=r.get("pa_time_s"))
+                        pa_time_s=r.get("pa_time_s"), time_axis=time_axis, fontsize=fs)
     for ax in flat[len(rows):]:
         ax.set_visible(False)
     return axes

@@ -54,10 +54,107 @@ def _ensure_canvas(fig) -> None:
         FigureCanvasAgg(fig)
 
 
+#: time axes of the fit/simulate/batch figures (--time-axis)
+TIME_AXES = ("s", "min", "pa")
+
+
+def time_axis(kind: str = "s", pa_time_s: float = 0.0):
+    """``(t_s -> x, axis label)`` for a time axis in seconds (``s``), minutes (``min``) or
+    seconds relative to the PA onset (``pa``)."""
+    import numpy as np
+
+    kind = (kind or "s").strip().lower()
+    pa = float(pa_time_s or 0.0)
+    if kind == "min":
+        return (lambda t: np.asarray(t, float) / 60.0), "time [min]"
+    if kind == "pa":
+        return (lambda t: np.asarray(t, float) - pa), "time since PA onset [s]"
+    if kind != "s":
+        raise ValueError(f"time_axis: must be one of {', '.join(TIME_AXES)}, got {kind!r}")
+    return (lambda t: np.asarray(t, float)), "time [s]"
+
+
+#: smallest font size [pt] a label is shrunk to before the figure is enlarged instead
+MIN_FONT_PT = 7.0
+
+
+def texts_outside(fig, tol_px: float = 0.5) -> list:
+    """The visible, non-empty text artists of ``fig`` whose drawn extent leaves the canvas
+    (``[(text, extent)]``; the figure is drawn first)."""
+    from matplotlib.text import Text
+
+    _ensure_canvas(fig)
+    fig.draw_without_rendering()  # layout and text extents, no pixels (a fraction of a full draw)
+    r = fig.canvas.get_renderer()
+    W, H = fig.canvas.get_width_height()
+    ticks, drawn = set(), set()  # tick labels: only those of the ticks an axis draws
+    for ax in fig.axes:
+        for axis in ax._axis_map.values():
+            for tk in axis.get_major_ticks() + axis.get_minor_ticks():
+                ticks.update((id(tk.label1), id(tk.label2)))
+            for tk in axis._update_ticks():
+                drawn.update(id(lab) for lab in (tk.label1, tk.label2) if lab.get_visible())
+    out = []
+    for t in fig.findobj(Text):
+        if not t.get_visible() or not t.get_text().strip() or t.figure is None:
+            continue
+        if id(t) in ticks and id(t) not in drawn:
+            continue
+        if t.axes is not None and not t.axes.get_visible():
+            continue
+        bb = t.get_window_extent(renderer=r)
+        if bb.x0 < -tol_px or bb.y0 < -tol_px or bb.x1 > W + tol_px or bb.y1 > H + tol_px:
+            out.append((t, bb))
+    return out
+
+
+def keep_text_inside(fig) -> None:
+    """Make every label of ``fig`` readable on its canvas: a text that leaves it is wrapped at
+    the figure's width, then shrunk (down to :data:`MIN_FONT_PT`), and if it still does not fit
+    the figure is enlarged around its content (the axes keep their size in inches)."""
+    bad = texts_outside(fig)
+    if not bad:
+        return
+    for t, _ in bad:
+        t.set_wrap(True)
+    for _ in range(4):
+        bad = texts_outside(fig)
+        if not bad:
+            return
+        for t, _ in bad:
+            if t.get_fontsize() > MIN_FONT_PT:
+                t.set_fontsize(max(MIN_FONT_PT, t.get_fontsize() * 0.85))
+    for _ in range(3):
+        if not texts_outside(fig):
+            return
+        _grow_around_content(fig)
+
+
+def _grow_around_content(fig, pad_in: float = 0.08) -> None:
+    """Enlarge ``fig`` so that its tight bounding box fits, shifting fixed-layout axes so that
+    they keep their place relative to the content."""
+    r = fig.canvas.get_renderer()
+    bb = fig.get_tightbbox(renderer=r)  # inches
+    W, H = fig.get_size_inches()
+    left, bottom = max(0.0, -bb.x0) + pad_in, max(0.0, -bb.y0) + pad_in
+    right, top = max(0.0, bb.x1 - W) + pad_in, max(0.0, bb.y1 - H) + pad_in
+    W2, H2 = W + left + right, H + bottom + top
+    if fig.get_layout_engine() is None:
+        for ax in fig.axes:
+            p = ax.get_position()
+            ax.set_position([(p.x0 * W + left) / W2, (p.y0 * H + bottom) / H2, p.width * W / W2, p.height * H / H2])
+        for t in fig.texts:  # suptitle and figure texts in figure fractions
+            x, y = t.get_position()
+            t.set_position(((x * W + left) / W2, (y * H + bottom) / H2))
+    fig.set_size_inches(W2, H2)
+
+
 def png_bytes(fig_or_axes, dpi: int = 130, **savefig_kw) -> bytes:
-    """Render a figure (or the figure of some axes) to PNG bytes with Agg."""
+    """Render a figure (or the figure of some axes) to PNG bytes with Agg (every label kept
+    on the canvas, :func:`keep_text_inside`)."""
     fig = figure_of(fig_or_axes)
     _ensure_canvas(fig)
+    keep_text_inside(fig)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi, **savefig_kw)
     return buf.getvalue()
@@ -72,5 +169,6 @@ def save(fig_or_axes, path, dpi: int = 130, **savefig_kw) -> None:
 
     fig = figure_of(fig_or_axes)
     _ensure_canvas(fig)
+    keep_text_inside(fig)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=dpi, **savefig_kw)

@@ -22,87 +22,115 @@ def _new_axes(ax, nrows=1, ncols=1, figsize=(6.0, 4.0)):
     return axes[0, 0] if nrows == ncols == 1 else axes
 
 
-def plot_data(curve, ax=None, label=None, color="0.3"):
-    """The measured curve with its std (or sem) band."""
+def _tx(time_axis, pa_time_s):
+    from .common import time_axis as _t
+
+    return _t(time_axis, pa_time_s)
+
+
+def plot_data(curve, ax=None, label=None, color="0.3", time_axis: str = "s"):
+    """The measured curve with its std (or sem) band (``time_axis``: s, min or pa)."""
     ax = _new_axes(ax)
-    t, U = curve.time_s, curve.strain_energy_pJ
+    tx, tlabel = _tx(time_axis, curve.pa_time_s)
+    t, U = tx(curve.time_s), curve.strain_energy_pJ
     band = curve.std_pJ if curve.std_pJ is not None else curve.sem_pJ
     if label is None:
         label = "data" + (" (mean ± std)" if curve.std_pJ is not None else " (± sem)" if curve.sem_pJ is not None else "")
     if band is not None:
         ax.fill_between(t, U - band, U + band, color=color, alpha=0.2, lw=0)
     ax.plot(t, U, "o", ms=3, color=color, label=label)
-    ax.axvline(curve.pa_time_s, color="0.6", ls=":", lw=1)
-    ax.set_xlabel("time [s]")
+    ax.axvline(tx(curve.pa_time_s), color="0.6", ls=":", lw=1)
+    ax.set_xlabel(tlabel)
     ax.set_ylabel("strain energy $U_s$ [pJ]")
     return ax
 
 
-def plot_fit(fit, curve=None, ax=None, residuals=True):
+def _quality(fit) -> str:
+    """χ²_red with error bars; RSS/dof [pJ²] (unweighted) without."""
+    st = fit.statistics
+    if st.get("weighted") is False:
+        return f"RSS/dof {st['chi2_red']:.2g} pJ² (unweighted)"
+    return f"χ²_red {st['chi2_red']:.2g}"
+
+
+def plot_fit(fit, curve=None, ax=None, residuals=True, time_axis: str = "s"):
     """A fit on top of its data; with ``residuals`` the legend gives σ_max and reduced χ². The
     baseline model (no PA; with the fitted drift when there is one) is drawn dashed."""
     ax = _new_axes(ax)
+    tx, tlabel = _tx(time_axis, fit.pa_time_s)
     if curve is not None:
-        plot_data(curve, ax=ax)
+        plot_data(curve, ax=ax, time_axis=time_axis)
     else:
-        ax.plot(fit.time_s, fit.data_pJ, "o", ms=3, color="0.3", label="data")
+        ax.plot(tx(fit.time_s), fit.data_pJ, "o", ms=3, color="0.3", label="data")
     color = _LAW_COLORS.get(fit.law, "tab:red")
     lab = f"{fit.law} + {fit.profile_name}"
     if fit.pulse_onsets_s:
         lab += f" × {len(fit.pulse_onsets_s)} pulses"
     if residuals:
-        lab += f" (σ_max {fit.sigma_max_kPa:.2f} kPa, χ²_red {fit.statistics['chi2_red']:.2g})"
-    ax.plot(fit.t_grid_s, fit.model_grid_pJ, "-", color=color, lw=1.8, label=lab)
+        lab += f" (σ_max {fit.sigma_max_kPa:.2f} kPa, {_quality(fit)})"
+    ax.plot(tx(fit.t_grid_s), fit.model_grid_pJ, "-", color=color, lw=1.8, label=lab)
     if fit.baseline_grid_pJ is not None:
         blab = "baseline model"
         if fit.drift is not None:
             d = fit.drift
             blab += f" + drift {60 * d.slope_pJ_per_s:+.3g} ± {60 * d.stderr_pJ_per_s:.2g} pJ/min"
-        ax.plot(fit.t_grid_s, fit.baseline_grid_pJ, "--", color=color, lw=1.0, alpha=0.8, label=blab)
+        ax.plot(tx(fit.t_grid_s), fit.baseline_grid_pJ, "--", color=color, lw=1.0, alpha=0.8, label=blab)
     for t0 in (fit.pulse_onsets_s or ())[1:]:
-        ax.axvline(t0, color="0.75", ls=":", lw=0.8)
-    ax.legend(fontsize=7, loc="best")
-    ax.set_xlabel("time [s]")
+        ax.axvline(tx(t0), color="0.75", ls=":", lw=0.8)
+    ax.legend(fontsize=8, loc="best")
+    ax.set_xlabel(tlabel)
     ax.set_ylabel("strain energy $U_s$ [pJ]")
     return ax
 
 
-def plot_residuals(fit, ax=None):
-    """Residuals data - model [pJ] in time, with the ±2 s band of the per-point uncertainty
-    and the runs-test / lag-1 summary (red when the misfit is systematic)."""
+def plot_residuals(fit, ax=None, time_axis: str = "s"):
+    """Residuals data - model [pJ] in time, with the ±2σ band of the per-point uncertainty (or,
+    without std/sem, of the noise estimate √(RSS/dof)) and the runs-test / lag-1 summary (red
+    when the misfit is systematic)."""
     ax = _new_axes(ax, figsize=(6.0, 2.0))
+    tx, tlabel = _tx(time_axis, fit.pa_time_s)
     r = fit.residual_pJ
+    t = tx(fit.time_s)
+    noise = fit.statistics.get("noise_estimate_pJ")
     if fit.sigma_pJ is not None:
         s = np.asarray(fit.sigma_pJ, float)
-        ax.fill_between(fit.time_s, -2 * s, 2 * s, color="0.85", lw=0, label="±2 s (data uncertainty)")
+        ax.fill_between(t, -2 * s, 2 * s, color="0.85", lw=0, label="±2σ (data uncertainty)")
+    elif noise:
+        ax.fill_between(t, -2 * noise, 2 * noise, color="0.85", lw=0, label="±2σ (noise estimate √(RSS/dof))")
+        ax.legend(fontsize=7, loc="upper right")
     ax.axhline(0.0, color="0.4", lw=0.8)
     d = fit.diagnostics
     bad = d is not None and d.systematic
-    ax.plot(fit.time_s, r, "o-", ms=2.5, lw=0.6, color="tab:red" if bad else "0.2")
-    ax.axvline(fit.pa_time_s, color="0.6", ls=":", lw=1)
-    if d is not None:
+    ax.plot(t, r, "o-", ms=2.5, lw=0.6, color="tab:red" if bad else "0.2")
+    ax.axvline(tx(fit.pa_time_s), color="0.6", ls=":", lw=1)
+    if d is not None and getattr(d, "exact", False):
+        ax.set_title("exact fit: residuals at round-off level", fontsize=8, color="0.3", loc="left")
+    elif d is not None:
         txt = (f"runs {d.runs} (expected {d.expected_runs:.1f}, p = {d.runs_p:.2g}); lag-1 r = "
                f"{d.lag1_autocorrelation:+.2f}" + ("  SYSTEMATIC MISFIT" if bad else ""))
-        ax.set_title(txt, fontsize=7, color="tab:red" if bad else "0.3", loc="left")
-    ax.set_xlabel("time [s]")
+        ax.set_title(txt, fontsize=8, color="tab:red" if bad else "0.3", loc="left")
+    ax.set_xlabel(tlabel)
     ax.set_ylabel("residual [pJ]")
     return ax
 
 
-def plot_stress(fit, ax=None, label=None, color=None):
+def plot_stress(fit, ax=None, label=None, color=None, time_axis: str = "s"):
     """The fitted PA stress σ_act(t) on the simulation grid."""
     ax = _new_axes(ax)
-    ax.plot(fit.t_grid_s, fit.profile(fit.t_grid_s), "-", color=color or _LAW_COLORS.get(fit.law),
+    tx, tlabel = _tx(time_axis, fit.pa_time_s)
+    ax.plot(tx(fit.t_grid_s), fit.profile(fit.t_grid_s), "-", color=color or _LAW_COLORS.get(fit.law),
             label=label or fit.law)
-    ax.set_xlabel("time [s]")
+    ax.set_xlabel(tlabel)
     ax.set_ylabel(r"$\sigma_{act}$ [kPa]")
     return ax
 
 
-def plot_fit_summary(fit, curve=None, axes=None, headline: str = ""):
+def plot_fit_summary(fit, curve=None, axes=None, headline: str = "", context: str = "", time_axis: str = "s"):
     """fit.png: energy data and model (top left), residuals (bottom left), fitted stress
-    profile (right). ``axes``: three axes (energy, residuals, stress). Returns them."""
-    if axes is None:
+    profile (right). ``axes``: three axes (energy, residuals, stress); ``context``: the data
+    file, pattern and l_p (a title line); ``time_axis``: s, min or pa. Returns the axes."""
+    own = axes is None
+    if own:
         from .common import new_figure
 
         # fixed margins (inches) instead of constrained layout: the solver's extra draw pass was
@@ -111,33 +139,40 @@ def plot_fit_summary(fit, curve=None, axes=None, headline: str = ""):
         fig, _ = new_figure(1, 1, figsize=(W, H))
         fig.clear()
         gs = fig.add_gridspec(2, 2, height_ratios=(3, 1.3), width_ratios=(1.6, 1), left=0.75 / W,
-                              right=1 - 0.15 / W, bottom=0.55 / H, top=1 - 0.5 / H, wspace=0.2,
+                              right=1 - 0.15 / W, bottom=0.55 / H, top=1 - 0.75 / H, wspace=0.2,
                               hspace=0.5)
         a_e = fig.add_subplot(gs[0, 0])
         axes = [a_e, fig.add_subplot(gs[1, 0], sharex=a_e), fig.add_subplot(gs[:, 1])]
-    plot_fit(fit, curve, ax=axes[0])
-    plot_residuals(fit, ax=axes[1])
+    plot_fit(fit, curve, ax=axes[0], time_axis=time_axis)
+    plot_residuals(fit, ax=axes[1], time_axis=time_axis)
     where = " (inside the PA region)" if fit.local_pa else ""
-    plot_stress(fit, ax=axes[2], label=f"{fit.profile_name}{where}")
+    plot_stress(fit, ax=axes[2], label=f"{fit.profile_name}{where}", time_axis=time_axis)
     axes[2].legend(fontsize=8)
     axes[2].set_title("fitted PA stress", fontsize=9)
     title = f"{fit.law} + {fit.profile_name}: σ_back {fit.sigma_back_kPa:.3g} kPa, σ_max {fit.sigma_max_kPa:.3g} kPa"
-    axes[0].set_title((headline + "\n" if headline else "") + title, fontsize=9)
+    lines = [x for x in (context, headline) if x]
+    if own and lines:
+        axes[0].figure.suptitle("\n".join(lines), fontsize=9, x=0.01, ha="left", y=0.995, va="top", wrap=True)
+    axes[0].set_title(title, fontsize=9)
     return axes
 
 
-def plot_cell_panel(time_s, data_pJ, model_pJ, ax=None, title: str = "", bad: bool = False, pa_time_s=None):
+def plot_cell_panel(time_s, data_pJ, model_pJ, ax=None, title: str = "", bad: bool = False, pa_time_s=None,
+                    time_axis: str = "s", fontsize: float = 8.0):
     """One small data-vs-fit panel (the batch contact sheet)."""
-    ax = _new_axes(ax, figsize=(2.4, 1.8))
-    ax.plot(time_s, data_pJ, "o", ms=1.6, color="0.35")
+    ax = _new_axes(ax, figsize=(2.9, 2.3))
+    tx, tlabel = _tx(time_axis, pa_time_s)
+    t = tx(time_s)
+    ax.plot(t, data_pJ, "o", ms=2.0, color="0.35")
     if model_pJ is not None:
-        ax.plot(time_s, model_pJ, "-", lw=1.0, color="tab:red")
+        ax.plot(t, model_pJ, "-", lw=1.2, color="tab:red")
     if pa_time_s is not None:
-        ax.axvline(pa_time_s, color="0.6", ls=":", lw=0.8)
-    ax.set_title(title, fontsize=6, color="tab:red" if bad else "black")
-    ax.set_xlabel("time [s]", fontsize=5, labelpad=1)
-    ax.set_ylabel("U_s [pJ]", fontsize=5, labelpad=1)
-    ax.tick_params(labelsize=5)
+        ax.axvline(tx(pa_time_s), color="0.6", ls=":", lw=0.8)
+    ax.set_title(title, fontsize=fontsize, color="tab:red" if bad else "black")
+    ax.set_xlabel(tlabel, fontsize=fontsize, labelpad=1)
+    ax.set_ylabel("U_s [pJ]", fontsize=fontsize, labelpad=1)
+    ax.tick_params(labelsize=fontsize)
+    ax.yaxis.get_offset_text().set_fontsize(fontsize)
     return ax
 
 

@@ -565,6 +565,10 @@ OPTIONS = [
     Option("no_progress", "--no-progress", "no_progress", "bool", False, None,
            "no progress bar (bars are drawn on stderr only when it is a terminal); alias --quiet",
            ("simulate", "fit", "batch", "sweep"), "output", aliases=("--quiet",)),
+    # --- records helper (issue 19 item 5): figures for people ---
+    Option("time_axis", "--time-axis", "time_axis", "str", "s", ("s", "min", "pa"),
+           "time axis of the figures: s, min, or pa (seconds relative to the PA onset)",
+           ("simulate", "fit", "batch"), "output"),
     # engine
     Option("scheduler", "--scheduler", "scheduler", "str", None, None,
            "'local' (Dask LocalCluster), tcp://HOST:PORT (running Dask scheduler) or 'serial'; default: local "
@@ -575,7 +579,7 @@ OPTIONS = [
 
 #: command-line switches: not config keys, not run inputs
 CLI_ONLY = ("out", "overwrite", "force", "json", "no_plot", "no_progress", "scheduler", "workers",
-            "for_command", "verify")
+            "for_command", "verify", "time_axis")
 
 BY_NAME = {o.name: o for o in OPTIONS}
 BY_KEY = {o.key: o for o in OPTIONS}
