@@ -107,3 +107,16 @@ def test_every_documented_command_runs(tmp_path):
         if p.returncode != 0:
             failures.append(f"{name}: {shlex.join(cmd)} -> exit {p.returncode}: {p.stderr.strip()[-400:]}")
     assert ran >= 20 and not failures, "\n".join(failures)
+
+
+def test_formats_read_curve_example_runs(monkeypatch):
+    """docs/formats.md §10: the lines reading a lab file as fit reads it, on examples/data/cells.csv."""
+    text = (ROOT / "docs" / "formats.md").read_text(encoding="utf-8")
+    block = next(b for b in re.findall(r"^```python[ \t]*\n(.*?)^```", text, flags=re.S | re.M) if "read_curve(" in b)
+    code = block[block.index("from optocell.fit.data import read_curve"):]
+    monkeypatch.chdir(DATA)
+    scope: dict = {}
+    exec(compile(code, "docs/formats.md", "exec"), scope)  # noqa: S102 (the documented snippet, as written)
+    curve = scope["curve"]
+    assert curve.pa_time_s == 1200.0 and curve.time_s[0] == 0.0 and curve.time_s[-1] == 3600.0
+    assert 0.2 < float(curve.strain_energy_pJ[0]) < 0.5  # joules converted to pJ
