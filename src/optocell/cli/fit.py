@@ -59,7 +59,7 @@ def run(args) -> int:
 def _run(args, spec, out, figures) -> int:
     from ..fit.data import read_curve
     from ..fit.photoactivation import fit_curve
-    from ..io.provenance import run_record, software_versions
+    from ..io.provenance import software_versions
     from ..specs.fitting import fit_settings, fit_trace, require_lp
 
     opts, decay = fit_settings(spec)
@@ -77,19 +77,7 @@ def _run(args, spec, out, figures) -> int:
     # one message per finding: printed by _print_result, or (--json) logged once by the fit
     fit = fit_curve(curve, trace, opts.model, opts.profile, start=opts.start_dict, forwards=forwards,
                     quiet=not spec.output.json, **kw)
-    selection = None
-    if spec.fit.select:
-        from ..fit.selection import select_models
-
-        starts = {opts.profile: opts.start_dict} if opts.start else None
-        bar(2, bar.total)
-
-        def step(law, prof):
-            bar(bar.last + 1, bar.total)
-            bar.stage(f"--select: {law} + {prof} done")
-
-        selection = select_models(curve, trace, starts=starts, precomputed=[fit], forwards=forwards, progress=step,
-                                  **kw)
+    selection = _select(curve, trace, opts, fit, forwards, bar, kw) if spec.fit.select else None
     bar.close()
 
     geometry = _geometry(trace, opts)
@@ -100,18 +88,7 @@ def _run(args, spec, out, figures) -> int:
     from ..fit.outputs import headline
 
     head, desc = headline(fit, selection)
-    result = head.contract()
-    result.update({**run_record(), "model": head.law, "profile": head.profile_name, "headline": desc,
-                   "lp_um": opts.lp_um, "lp_stderr_um": opts.lp_stderr_um, "lp_source": opts.lp_source,
-                   **geometry,
-                   "preset": spec.preset,
-                   "statistics": head.to_dict()["statistics"], "warnings": head.warnings,
-                   "baseline_drift": head.to_dict()["baseline_drift"],
-                   "residual_diagnostics": head.to_dict()["residual_diagnostics"],
-                   "data": {k: curve.describe()[k] for k in ("file_name", "sha256", "conversions", "notes")}})
-    if selection is not None:
-        result["ranking"] = selection.ranking()
-        result["excluded"] = selection.excluded
+    result = _printout(spec, opts, curve, head, desc, selection, geometry)
 
     written = []
     if out is not None:
@@ -125,6 +102,38 @@ def _run(args, spec, out, figures) -> int:
     if written:
         print(f"wrote {len(written)} file(s) to {out}: {', '.join(Path(w).name for w in written)}")
     return 0
+
+
+def _select(curve, trace, opts, fit, forwards, bar, kw):
+    """--select: every law × profile (the requested fit and its forward model reused), each
+    one a step of the progress bar."""
+    from ..fit.selection import select_models
+
+    starts = {opts.profile: opts.start_dict} if opts.start else None
+    bar(2, bar.total)
+
+    def step(law, prof):
+        bar(bar.last + 1, bar.total)
+        bar.stage(f"--select: {law} + {prof} done")
+
+    return select_models(curve, trace, starts=starts, precomputed=[fit], forwards=forwards, progress=step, **kw)
+
+
+def _printout(spec, opts, curve, head, desc, selection, geometry) -> dict:
+    """The --json object (fit.json holds all of it too): contract keys, record, geometry, fit."""
+    from ..io.provenance import run_record
+
+    result = head.contract()
+    hd = head.to_dict()
+    result.update({**run_record(), "model": head.law, "profile": head.profile_name, "headline": desc,
+                   "lp_um": opts.lp_um, "lp_stderr_um": opts.lp_stderr_um, "lp_source": opts.lp_source,
+                   **geometry, "preset": spec.preset, "statistics": hd["statistics"], "warnings": head.warnings,
+                   "baseline_drift": hd["baseline_drift"], "residual_diagnostics": hd["residual_diagnostics"],
+                   "data": {k: curve.describe()[k] for k in ("file_name", "sha256", "conversions", "notes")}})
+    if selection is not None:
+        result["ranking"] = selection.ranking()
+        result["excluded"] = selection.excluded
+    return result
 
 
 def _progress(spec, opts):
