@@ -70,7 +70,8 @@ class BatchResult:
 
 def run_batch(source, out, base_options: Optional[dict] = None, conditions_map: Optional[dict] = None,
               engine=None, condition: Optional[str] = None, retry_failed: bool = False,
-              progress: Optional[Callable[[int, int], None]] = None, plot: bool = True) -> BatchResult:
+              progress: Optional[Callable[[int, int], None]] = None, plot: bool = True,
+              time_axis: str = "s") -> BatchResult:
     """Fit every cell of ``source`` into the folder ``out`` (see the module docstring).
 
     ``base_options``: the ``optocell fit`` options by name or key with unit (see
@@ -106,6 +107,8 @@ def run_batch(source, out, base_options: Optional[dict] = None, conditions_map: 
     cdir.mkdir(parents=True, exist_ok=True)
     tasks = [{"cell": c.to_task(), "options": options[c.condition].to_dict()} for c in todo]
     done = [0]
+    if progress is not None and todo:
+        progress(0, len(todo))  # the bar from the start, not after the first cell (~20 s with --select)
     results = dict(reused)
 
     def on_result(i, res):
@@ -131,9 +134,11 @@ def run_batch(source, out, base_options: Optional[dict] = None, conditions_map: 
                     "of cells.csv", n_warn, len(rows))
     res = BatchResult(out, rows, len(todo), len(reused), 0.0, engine.describe())
     res.written = write_tables(out, rows, options, plot=plot)
-    res.written += write_cell_outputs(out, cells, results, plot=plot)
+    res.written += write_cell_outputs(out, cells, results, plot=plot, time_axis=time_axis)
     res.wall_s = time.perf_counter() - t_start
-    manifest = {"command": "batch", "source": str(source), "condition": condition,
+    from ..io.provenance import run_record
+
+    manifest = {"command": "batch", **run_record(), "source": str(source), "condition": condition,
                 "options": {c: o.to_dict() for c, o in options.items()},
                 "options_sha256": {c: o.sha256() for c, o in options.items()},
                 "engine": res.engine, **res.summary(), "wall_s": res.wall_s, "software": software_versions()}

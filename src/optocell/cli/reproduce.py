@@ -59,7 +59,7 @@ def _argv(args) -> list:
         out += ["--out", str(args.out)]
     for s in args.section or ():
         out += ["--section", s]
-    out += [f for f, on in (("--json", args.json), ("--no-plots", args.no_plot), ("--quiet", args.quiet),
+    out += [f for f, on in (("--json", args.json), ("--no-plots", args.no_plot), ("--quiet", args.no_progress),
                             ("--overwrite", args.overwrite)) if on]
     return out
 
@@ -71,7 +71,7 @@ def run(args) -> int:
     args = options.checked(args)  # --section, --out, --json, --no-plots, --quiet, --overwrite: their rows
     keys = reproduce.section_keys(args.section)
     t0 = time.perf_counter()
-    sections = reproduce.run(keys, progress=_SectionBar(not args.quiet))
+    sections = reproduce.run(keys, progress=_SectionBar(not args.no_progress))
     record = run_record(_argv(args), sections, time.perf_counter() - t0)
     if args.out is not None:
         from ..io.atomic import staged_dir

@@ -268,12 +268,22 @@ def _convert(o: Option, value, text: bool):
     if t == "pattern":
         from ..patterns import PATTERN_NAMES
 
-        if value not in PATTERN_NAMES:
-            raise InputError(f"{o.name}: must be one of {', '.join(PATTERN_NAMES)}, got {value!r}")
-        return value
+        name = value.strip().lower()  # names are case-insensitive (--pattern H)
+        if name not in PATTERN_NAMES:
+            raise InputError(f"{o.name}: must be one of {', '.join(PATTERN_NAMES)}, got {value!r}"
+                             + _did_you_mean(name, PATTERN_NAMES))
+        return name
     if t == "path" and not value.strip():
         raise InputError(f"{o.name}: expects a file or folder path, got an empty string")
     return value
+
+
+def _did_you_mean(word: str, choices) -> str:
+    """``" (did you mean 'x'?)"`` for the closest of ``choices`` (difflib), else ``""``."""
+    import difflib
+
+    best = difflib.get_close_matches(str(word), list(choices), n=1, cutoff=0.6)
+    return f" (did you mean {best[0]!r}?)" if best else ""
 
 
 def motor_value(value, field: str = "motor"):
@@ -526,14 +536,16 @@ OPTIONS = [
            "adhesion: intensity subtracted before integrating", (ADHESION, IMAGES), "analysis"),
     # output
     Option("out", "--out", "out", "path", None, None, "output folder (see the command's description for its files)",
-           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo") + PAT + ANALYZE + REPRO, "output",
+           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo", "rerun") + PAT + ANALYZE + REPRO, "output",
            required=("batch", "sweep", SAMPLES) + PAT, defaults=(("demo", "optocell-demo"),),
-           variants=(variant("pattern export", help="output file (.geojson); a file, not a folder"),)),
+           variants=(variant("pattern export", help="output file (.geojson); a file, not a folder"),
+                     variant("rerun", help="write the results here instead of the recorded --out folder"))),
     Option("overwrite", "--overwrite", "overwrite", "bool", False, None,
            "replace the output of an earlier run in --out; files optocell did not write are kept",
-           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo") + PAT + ANALYZE + REPRO, "output",
+           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo", "rerun") + PAT + ANALYZE + REPRO, "output",
            # reliability (issue 20 item 3): pattern export refuses an existing file without it
-           variants=(variant("pattern export", help="replace an existing --out file"),)),
+           variants=(variant("pattern export", help="replace an existing --out file"),
+                     variant("rerun", help="passed on to the rerun command"))),
     Option("force", "--force", "force", "bool", False, None,
            "run even if the mesh or image is estimated not to fit in memory",
            ("static", "simulate", "fit", "batch", "sweep", "init", "pattern show") + ANALYZE[:-1], "output",
@@ -557,14 +569,17 @@ OPTIONS = [
     Option("no_plot", "--no-plots", "no_plot", "bool", False, None,
            "do not draw or write the PNG figures (scripted runs: no matplotlib import); alias --no-plot",
            ("static", "simulate", "fit", "batch", "sweep") + REPRO, "output", aliases=("--no-plot",)),
-    Option("no_progress", "--no-progress", "no_progress", "bool", False, None, "no progress bar",
-           ("simulate", "batch", "sweep"), "output"),
+    Option("no_progress", "--no-progress", "no_progress", "bool", False, None,
+           "no progress bar (bars are drawn on stderr only when it is a terminal); alias --quiet",
+           ("simulate", "fit", "batch", "sweep") + REPRO, "output", aliases=("--quiet",)),
+    # --- records helper (issue 19 item 5): figures for people ---
+    Option("time_axis", "--time-axis", "time_axis", "str", "s", ("s", "min", "pa"),
+           "time axis of the figures: s, min, or pa (seconds relative to the PA onset)",
+           ("simulate", "fit", "batch"), "output"),
     # -- reproduce (issue 23)
     Option("section", "--section", "sections", "list", None, REPRO_SECTIONS,
            "sections of the supplement to reproduce, the flag repeated or comma-separated (default: all; 8 is "
            "Table 1 with Section 8, S1 the Fig. S1 analyses)", REPRO, "command"),
-    Option("quiet", "--quiet", "quiet", "bool", False, None, "no progress bar on stderr", REPRO,
-           "command"),
     # engine
     Option("scheduler", "--scheduler", "scheduler", "str", None, None,
            "'local' (Dask LocalCluster), tcp://HOST:PORT (running Dask scheduler) or 'serial'; default: local "
@@ -575,7 +590,7 @@ OPTIONS = [
 
 #: command-line switches: not config keys, not run inputs
 CLI_ONLY = ("out", "overwrite", "force", "json", "no_plot", "no_progress", "scheduler", "workers",
-            "for_command", "verify")
+            "for_command", "verify", "time_axis")
 
 BY_NAME = {o.name: o for o in OPTIONS}
 BY_KEY = {o.key: o for o in OPTIONS}
