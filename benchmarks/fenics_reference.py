@@ -6,6 +6,8 @@ Benchmark-side tool only (never imported by ``optocell``). Runs under the system
 
     /usr/bin/python3 benchmarks/fenics_reference.py --mesh MESH.npz --config CASE.json \\
         --out RESULT.json [--mode listing|reuse|both] [--pin-center] [--lu-method default]
+    /usr/bin/python3 benchmarks/fenics_reference.py --mshr-resolution 30 --area 1000 --config CASE.json ...
+        (the listing's own mesh, built by mshr as the supplement's listing does)
 
 It solves the supplement's model (Sections 2, 5, 7; the listing of Section 11) with
 continuous P2 vector elements on the given straight-sided triangle mesh: Kelvin-Voigt layer
@@ -266,6 +268,22 @@ def load_mesh(path: str):
     else:
         adh = np.ones(len(tri), dtype=bool)
     return pts, tri.astype(np.int64), adh
+
+
+def mshr_mesh(df, area_um2: float, resolution: int):
+    """The mesh the supplement's listing is run on: mshr's Circle of area ``area_um2`` at
+    ``resolution`` (the listing's ``generate_mesh(Circle(Point(0, 0), r0), 30)``), as arrays."""
+    try:
+        import mshr
+    except ImportError:
+        raise InputError("--mshr-resolution: python3-mshr is not installed (apt-get install python3-mshr)") from None
+    if not (resolution >= 1 and area_um2 > 0):
+        raise InputError("--mshr-resolution: must be >= 1 with --area > 0")
+    r0 = float(np.sqrt(area_um2 / np.pi))
+    m = mshr.generate_mesh(mshr.Circle(df.Point(0.0, 0.0), r0), int(resolution))
+    pts = np.asarray(m.coordinates(), dtype=np.float64)[:, :2]
+    tri = np.asarray(m.cells(), dtype=np.int64)
+    return pts, tri, np.ones(len(tri), dtype=bool)
 
 
 # --- environment report ------------------------------------------------------------------
@@ -609,7 +627,11 @@ def max_rel_diff(a, b):
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--mesh", required=True, help="npz with points (N,2) [µm], triangles (M,3), [adhesive (M,)]")
+    ap.add_argument("--mesh", help="npz with points (N,2) [µm], triangles (M,3), [adhesive (M,)]")
+    ap.add_argument("--mshr-resolution", type=int, default=None,
+                    help="instead of --mesh: the listing's own mesh, mshr.generate_mesh(Circle(0, r0), N) "
+                         "of a disc of --area (the whole disc adhesive); needs python3-mshr")
+    ap.add_argument("--area", type=float, default=1000.0, help="with --mshr-resolution: disc area [µm²]")
     ap.add_argument("--config", required=True, help="case JSON")
     ap.add_argument("--out", required=True, help="result JSON")
     ap.add_argument("--mode", choices=("listing", "reuse", "both"), default="both")
@@ -627,7 +649,12 @@ def main(argv=None) -> int:
 
     try:
         case = load_case(args.config)
-        pts, tri, adh = load_mesh(args.mesh)
+        if args.mshr_resolution is not None:
+            pts, tri, adh = mshr_mesh(df, args.area, args.mshr_resolution)
+        elif args.mesh is None:
+            raise InputError("give --mesh MESH.npz or --mshr-resolution N")
+        else:
+            pts, tri, adh = load_mesh(args.mesh)
         if args.lu_method not in [m for m in ("default", "mumps", "umfpack", "superlu", "superlu_dist", "petsc")
                                   if df.has_lu_solver_method(m)]:
             raise InputError(f"--lu-method: not available in this dolfin: {args.lu_method!r}")

@@ -1,7 +1,11 @@
-"""Whole-process speed (issue 13): the README's commands as a user runs them, fresh processes.
+"""Whole-process speed (issues 13, 22): the README's commands as a user runs them, fresh processes.
 
     .venv/bin/python benchmarks/whole_process.py [--quick] [--no-fenics] [--fenics-runs N]
+                                                 [--fenics-mesh listing|same|both]
                                                  [--no-batch] [--batch-cells N] [--out FILE]
+
+Unattended in < 10 minutes on a quiet 2-core machine with the defaults (one FEniCS run on the
+listing's own mesh); it prints the CPU model and PASS/FAIL per target (issue 22's table).
 
 (also section 5 of ``benchmarks/run.py``). Every row is ``python -m optocell ...`` started as a
 new process and timed from ``subprocess`` start to exit (interpreter start, imports, parsing,
@@ -15,16 +19,21 @@ meshing/assembly or cache loads, the computation, writing every output file and 
 Wall times are medians over the runs; "cpu" is user + sys of the child (``RUSAGE_CHILDREN``),
 less sensitive to the other jobs on this shared machine. Side by side in the same run: legacy
 FEniCS the listing's way as a whole process (``/usr/bin/python3 fenics_reference.py --mode
-listing``: dolfin import, mesh, forms, JIT (dijitso cache as the machine has it), 1300 steps each
-with assembly + a new LU factorization (UMFPACK) + solve, writing its result), on the same mesh
-as the ``--mesh-size 0.8 --mesh-grading 1`` rows (15k P2 DOFs). Debian's dolfin uses the
-reference (netlib) BLAS/LAPACK, not OpenBLAS.
+listing``: dolfin import, mesh, forms, JIT (dijitso cache as the machine has it), every 1-s step
+with assembly + a new LU factorization (UMFPACK) + solve, writing its result): on the listing's
+own mesh (``--fenics-mesh listing``, the default: mshr ``generate_mesh(Circle(0, r0), 30)`` of
+the 1000-µm² disc, 1-s steps over the listing's 1005 s, -300 .. 705 s) and/or (``same``) on the
+same mesh as the ``--mesh-size 0.8 --mesh-grading 1`` rows (15k P2 DOFs, 1300 steps). Debian's
+dolfin uses the reference (netlib) BLAS/LAPACK, not OpenBLAS. Without dolfin (or mshr) the
+FEniCS rows and their ratios are n/a.
 
 Data (generated in-process before the clock, not timed): the 151-point curve is the Disc-1000
 preset (Kelvin-Voigt + double sigmoid, Tables 2-3) from -300 to 1200 s every 10 s with 2 %
 noise (seed 0, std column); the long recording is 60 frames at one per minute (-600 .. 2940 s),
 same model, 2 % noise. The batch row runs ``benchmarks/batch_speed.py`` (synthetic cells, local
-process engine).
+process engine). Issue 22's rows: the 1-h selection with ``--baseline-drift linear`` (against
+the plain selection, same data), ``simulate --fields`` on the H pattern with 1-s steps (XDMF +
+HDF5), and in-process ``oc.simulate`` with F_tot for the isotropic and the ``y`` motor.
 """
 
 from __future__ import annotations
@@ -32,6 +41,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import platform
 import re
 import resource
 import shutil
@@ -48,14 +58,20 @@ if str(HERE) not in sys.path:
     sys.path.insert(0, str(HERE))
 
 TARGETS = {
-    "sim_vs_fenics": 300.0,  # listing protocol simulate --out (figures), warm: >= 300x FEniCS listing way
+    "sim_vs_fenics": 300.0,  # listing protocol simulate --out (figures), warm: >= 300x FEniCS, same 0.8 µm mesh
+    "sim_vs_fenics_own": 400.0,  # ... >= 400x FEniCS on the listing's own mesh (issue 22)
+    "sim_warm": 0.5,  # listing protocol simulate --out, warm, whole process (issue 22)
     "fit_warm": 1.0,  # fit of the 151-point curve --out --json: <= 1 s warm
     "fit_cold": 2.5,  # ... <= 2.5 s cold
+    "long_sel_whole": 2.0,  # fit --select of the 1-h recording, warm, whole process (issue 22)
+    "drift_ratio": 1.3,  # ... with --baseline-drift linear: <= 1.3x the plain selection (issue 22)
+    "h_fields": 5.0,  # simulate --fields on the H pattern, 1-s steps, warm (issue 22)
     "long_fit": 0.1,  # one fit of the 60-frame 1-h recording, in-process
     "long_sel": 1.0,  # the 9-combination selection on it, in-process
-    "simulate_warm": 0.005,  # oc.simulate with F_tot, warm system, listing protocol
+    "simulate_warm": 0.005,  # oc.simulate with F_tot, warm system, listing protocol (every motor, issue 22)
     "batch_1000": 60.0,  # batch of 1000 synthetic cells on 2 local workers
 }
+LISTING_OWN_T = (-300.0, 705.0)  # the listing's 1005 s in 1-s steps, PA at 0
 
 LISTING = ["--pattern", "disc", "--area", "1000", "--lp", "3.75", "--sigma-back", "3.91", "--motor", "isotropic",
            "--model", "kelvin-voigt", "--profile", "double-sigmoid", "--sigma0", "1.8", "--t-act", "79",
@@ -90,6 +106,10 @@ def commands(data: dict) -> list:
          ["fit", dlong, *FIT_OPTS, "--out", "OUT", "--json"]),
         ("fit_long_select", "fit LONG60.csv ... --select --out DIR --json",
          ["fit", dlong, *FIT_OPTS, "--select", "--out", "OUT", "--json"]),
+        ("fit_long_select_drift", "fit LONG60.csv ... --select --baseline-drift linear --out DIR --json",
+         ["fit", dlong, *FIT_OPTS, "--select", "--baseline-drift", "linear", "--out", "OUT", "--json"]),
+        ("sim_h_fields", "simulate --pattern h --dt 1 --fields --out DIR --json (XDMF + HDF5, every 10th step)",
+         ["simulate", "--pattern", "h", "--dt", "1", "--fields", "--out", "OUT", "--json"]),
         ("sweep", "sweep SWEEP.toml (4 runs: area 500/1000 x lp 2/4) --out DIR --workers 1",
          ["sweep", str(data["sweep"]), "--out", "OUT", "--workers", "1", "--no-progress"]),
     ]
@@ -101,6 +121,9 @@ def _env(cache_dir) -> dict:
     env["PYTHONPATH"] = str(SRC) + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     env["OPTOCELL_CACHE_DIR"] = str(cache_dir)
     env.pop("MPLBACKEND", None)  # as a user runs it: figures must not need it
+    # as a user runs it: an installed package has its bytecode compiled (a PYTHONDONTWRITEBYTECODE
+    # set by the environment would recompile optocell's sources in every process, ~0.1-0.2 s)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     return env
 
 
@@ -174,18 +197,40 @@ def make_data(work: Path) -> dict:
     return out
 
 
-def fenics_listing_whole(data: dict, work: Path, runs: int, R) -> list:
+def cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo``; else ``platform.processor()``) and core count."""
+    name = None
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as f:
+            name = next((ln.split(":", 1)[1].strip() for ln in f if ln.lower().startswith("model name")), None)
+    except OSError:
+        pass
+    try:
+        ncpu = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        ncpu = os.cpu_count()
+    return f"{name or platform.processor() or platform.machine()}, {ncpu} usable cores"
+
+
+def fenics_listing_whole(data: dict, work: Path, runs: int, R, own_mesh: bool = False) -> list:
+    """Whole-process FEniCS listing runs: on the 0.8 µm mesh, or (``own_mesh``) on the listing's
+    own mshr mesh (resolution 30) over the listing's 1005 s."""
     from fenics_bridge import SCRIPT, _clean_env, fenics_available, fenics_case, fenics_python
 
     if not fenics_available():
         R("  FEniCS: skipped (/usr/bin/python3 cannot import dolfin; apt-get install python3-dolfin)")
         return []
-    case = work / "case.json"
-    case.write_text(json.dumps(fenics_case()))
+    tag = "own" if own_mesh else "08"
+    case = work / f"case-{tag}.json"
+    c = fenics_case()
+    if own_mesh:
+        c["t_start_s"], c["t_end_s"] = LISTING_OWN_T
+    case.write_text(json.dumps(c))
+    mesh_args = ["--mshr-resolution", "30", "--area", "1000"] if own_mesh else ["--mesh", str(data["mesh08"])]
     res = []
     for i in range(runs):
-        out = work / f"fenics-{i}.json"
-        r = timed([fenics_python(), str(SCRIPT), "--mesh", str(data["mesh08"]), "--config", str(case),
+        out = work / f"fenics-{tag}-{i}.json"
+        r = timed([fenics_python(), str(SCRIPT), *mesh_args, "--config", str(case),
                    "--out", str(out), "--mode", "listing"], _clean_env(), work, timeout=3600)
         if r["rc"] != 0:
             R(f"  FEniCS run {i + 1} failed (status {r['rc']}): {r['stderr'].strip().splitlines()[-1:]}")
@@ -197,6 +242,8 @@ def fenics_listing_whole(data: dict, work: Path, runs: int, R) -> list:
         r["jit_s"] = d.get("jit_s")
         r["blas"] = (d.get("blas") or {}).get("summary")
         r["lu"] = d.get("lu_package")
+        r["mesh"] = d.get("mesh", {})
+        r["steps"] = len(d["listing"]["strain_energy_pJ"]) - 1
         res.append(r)
     return res
 
@@ -234,6 +281,16 @@ def in_process(data: dict, R, quick: bool) -> dict:
         simulate(s, proto, with_force=False)
         ts.append(time.perf_counter() - t)
     out["simulate_warm_noforce"] = med(ts)
+    sy = build_system(disc(1000), Model(lp=3.75), "y")  # the README's example motor
+    simulate(sy, proto)
+    ts = []
+    for _ in range(n):
+        t = time.perf_counter()
+        tc = simulate(sy, proto)
+        ts.append(time.perf_counter() - t)
+    out["simulate_warm_y"] = med(ts)
+    out["force_method_y"] = tc.info.get("force_evaluation")
+    out["force_method_iso"] = simulate(s, proto).info.get("force_evaluation")
     curve = read_curve(data["long"])
     trace = build_trace("disc", 1000.0, 3.75, "y", mesh_size_um=None)
     fit_curve(curve, trace, "kelvin-voigt", "double-sigmoid", lp_um=3.75)
@@ -274,11 +331,14 @@ def batch_row(cells: int, R) -> dict:
 # --- the section -----------------------------------------------------------------------------------
 def section(args, R) -> list:
     """Section 5 of the benchmark report; returns [(target name, ok or None)]."""
-    n_cold = 1 if args.quick else 3
+    n_cold = 1 if args.quick else 2
     n_warm = 2 if args.quick else 3
+    t_section = time.perf_counter()
     R()
     R("=" * 100)
-    R("5. Whole process (issue 13): each README command as a fresh `python -m optocell` process;")
+    R(f"5. Whole process (issues 13, 22) on {cpu_model()}; load average "
+      f"{', '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    R("   each README command as a fresh `python -m optocell` process;")
     R(f"   cold = new empty cache dir (median of {n_cold}), warm = run again on the cache it left (median of {n_warm});")
     R("   wall from process start to exit incl. writing every file and figure; cpu = user+sys of the child")
     R("=" * 100)
@@ -307,7 +367,10 @@ def section(args, R) -> list:
                          "cold_runs": [r["wall"] for r in cold], "warm_runs": [r["wall"] for r in warm],
                          "stdout": warm[-1]["stdout"]}
             shutil.rmtree(work / f"cache-{key}-0", ignore_errors=True)
-        fen = [] if args.no_fenics else fenics_listing_whole(data, work, args.fenics_runs, R)
+        which = getattr(args, "fenics_mesh", "listing")
+        fen = [] if args.no_fenics or which == "listing" else fenics_listing_whole(data, work, args.fenics_runs, R)
+        fen_own = ([] if args.no_fenics or which == "same"
+                   else fenics_listing_whole(data, work, args.fenics_runs, R, own_mesh=True))
         R()
         R(f"  {'command':84s} {'cold [s]':>9s} {'cpu':>6s} {'warm [s]':>9s} {'cpu':>6s}")
         R("  " + "-" * 118)
@@ -322,6 +385,13 @@ def section(args, R) -> list:
             R(f"    FEniCS runs {', '.join(fmt(r['wall']) for r in fen)} s whole process, of which the 1300 listing "
               f"steps {', '.join(fmt(r['inner']) for r in fen)} s; JIT {fmt(f0['jit_s'])} s; LU {f0['lu']}; "
               f"BLAS: {f0['blas']}")
+        t_own = med([r["wall"] for r in fen_own]) if fen_own else None
+        if fen_own:
+            f0 = fen_own[0]
+            R(f"  {'legacy FEniCS the listing way, whole process, listing mesh (mshr 30, ' + str(f0['n_dofs']) + ' DOFs, ' + str(f0['steps']) + ' steps)':84s} "
+              f"{fmt(t_own):>9s} {fmt(med([r['cpu'] for r in fen_own])):>6s} {'':>9s} {'':>6s}")
+            R(f"    mesh {f0['mesh'].get('n_vertices')} vertices / {f0['mesh'].get('n_triangles')} triangles; steps "
+              f"{', '.join(fmt(r['inner']) for r in fen_own)} s; JIT {fmt(f0['jit_s'])} s; LU {f0['lu']}")
         R("  runs [s]: " + "; ".join(f"{k} cold {'/'.join(fmt(x) for x in r['cold_runs'])} warm "
                                      f"{'/'.join(fmt(x) for x in r['warm_runs'])}" for k, r in rows.items()))
         try:  # the FE answer of the listing rows, against FEniCS
@@ -340,7 +410,8 @@ def section(args, R) -> list:
         R()
         R("  in-process (same data; warm system): "
           f"oc.simulate listing protocol with F_tot {ip['simulate_warm'] * 1e3:.2f} ms, without F_tot "
-          f"{ip['simulate_warm_noforce'] * 1e3:.2f} ms; long recording: one fit {fmt(ip['long_fit'])} s, "
+          f"{ip['simulate_warm_noforce'] * 1e3:.2f} ms (F_tot by {ip['force_method_iso']}); motor y with F_tot "
+          f"{ip['simulate_warm_y'] * 1e3:.2f} ms ({ip['force_method_y']}); long recording: one fit {fmt(ip['long_fit'])} s, "
           f"9-combination selection {fmt(ip['long_sel'])} s")
         brow = None
         if not args.no_batch:
@@ -349,33 +420,52 @@ def section(args, R) -> list:
               + " / ".join(brow["lines"][:4]))
 
         R()
-        R("Targets (whole process, issue 13):")
+        R(f"Targets (issues 13 and 22; {cpu_model()}):")
 
         def T(name, ok, value):
             tgt.append((name, ok))
             R(f"  [{'n/a ' if ok is None else ('PASS' if ok else 'FAIL')}] {name}: {value}")
 
-        for key in ("sim_listing_08", "sim_listing"):
-            w = rows[key]["warm"]
-            ratio = t_fen / w if t_fen else None
-            T(f"simulate listing protocol --out (figures), warm, {'FEniCS mesh' if key.endswith('08') else 'default mesh'}"
-              f": >= 300x FEniCS listing way (whole process)",
-              None if ratio is None else ratio >= TARGETS["sim_vs_fenics"],
-              f"{fmt(w)} s" + (f" vs {fmt(t_fen)} s = {ratio:.0f}x (needs <= {t_fen / 300:.3f} s)" if ratio else ""))
+        w = rows["sim_listing"]["warm"]
+        T("simulate listing protocol --out (figures), warm, whole process <= 0.5 s", w <= TARGETS["sim_warm"],
+          f"{fmt(w)} s")
+        ratio = t_own / w if t_own else None
+        T("... >= 400x legacy FEniCS the listing way on the listing's own mesh (mshr 30, 1005 s)",
+          None if ratio is None else ratio >= TARGETS["sim_vs_fenics_own"],
+          f"{fmt(w)} s" + (f" vs {fmt(t_own)} s = {ratio:.0f}x (needs <= {t_own / 400:.3f} s)" if ratio else
+                           " (FEniCS not run here)"))
+        if fen:
+            for key in ("sim_listing_08", "sim_listing"):
+                w = rows[key]["warm"]
+                ratio = t_fen / w
+                T(f"simulate listing --out, warm, {'FEniCS mesh' if key.endswith('08') else 'default mesh'}"
+                  f": >= 300x FEniCS on the 0.8 µm mesh (whole process)", ratio >= TARGETS["sim_vs_fenics"],
+                  f"{fmt(w)} s vs {fmt(t_fen)} s = {ratio:.0f}x (needs <= {t_fen / 300:.3f} s)")
         T("fit of the 151-point curve --out --json, warm <= 1 s", rows["fit151"]["warm"] <= TARGETS["fit_warm"],
           f"{fmt(rows['fit151']['warm'])} s")
         T("fit of the 151-point curve --out --json, cold <= 2.5 s", rows["fit151"]["cold"] <= TARGETS["fit_cold"],
           f"{fmt(rows['fit151']['cold'])} s")
+        ws, wd = rows["fit_long_select"]["warm"], rows["fit_long_select_drift"]["warm"]
+        T("fit --select of the 1-h recording, warm, whole process <= 2 s", ws <= TARGETS["long_sel_whole"],
+          f"{fmt(ws)} s")
+        T("... with --baseline-drift linear <= 1.3x the plain selection (warm, whole process)",
+          wd <= TARGETS["drift_ratio"] * ws, f"{fmt(wd)} s = {wd / ws:.2f}x (cpu {rows['fit_long_select_drift']['warm_cpu'] / rows['fit_long_select']['warm_cpu']:.2f}x)")
+        wh = rows["sim_h_fields"]["warm"]
+        T("simulate --fields on the H pattern, 1-s steps, warm <= 5 s (XDMF + HDF5)", wh <= TARGETS["h_fields"],
+          f"{fmt(wh)} s (cold {fmt(rows['sim_h_fields']['cold'])} s)")
         T("one fit of the 60-frame 1-h recording <= 0.1 s (in-process)", ip["long_fit"] <= TARGETS["long_fit"],
           f"{fmt(ip['long_fit'])} s")
         T("9-combination selection on it <= 1 s (in-process)", ip["long_sel"] <= TARGETS["long_sel"],
           f"{fmt(ip['long_sel'])} s")
         T("oc.simulate with F_tot, warm system, listing protocol <= 5 ms", ip["simulate_warm"] <= TARGETS["simulate_warm"],
           f"{ip['simulate_warm'] * 1e3:.2f} ms")
+        T("oc.simulate with F_tot, motor y (README example) <= 5 ms", ip["simulate_warm_y"] <= TARGETS["simulate_warm"],
+          f"{ip['simulate_warm_y'] * 1e3:.2f} ms ({ip['force_method_y']})")
         if brow is not None:
             T(f"batch of {args.batch_cells} synthetic cells on 2 local workers <= 60 s (run_batch wall)",
               brow["batch_wall"] <= TARGETS["batch_1000"] if args.batch_cells >= 1000 else None,
               f"{fmt(brow['batch_wall'])} s" + ("" if args.batch_cells >= 1000 else " (fewer cells than the target's)"))
+        R(f"  (section wall time {time.perf_counter() - t_section:.0f} s)")
     finally:
         shutil.rmtree(work, ignore_errors=True)
     return tgt
@@ -407,7 +497,10 @@ def add_arguments(ap) -> None:
         ap.add_argument("--quick", action="store_true", help="fewer repeats")
     if not any(a.dest == "no_fenics" for a in ap._actions):
         ap.add_argument("--no-fenics", action="store_true", help="skip the FEniCS rows")
-    ap.add_argument("--fenics-runs", type=int, default=1, help="whole-process FEniCS listing runs (~150 s each)")
+    ap.add_argument("--fenics-runs", type=int, default=1, help="whole-process FEniCS listing runs (~200 s each)")
+    if not any(a.dest == "fenics_mesh" for a in ap._actions):
+        ap.add_argument("--fenics-mesh", choices=("listing", "same", "both"), default="listing",
+                        help="FEniCS on the listing's own mshr mesh (default), on the 0.8 µm mesh, or both")
     ap.add_argument("--no-batch", action="store_true", help="skip the batch row")
     ap.add_argument("--batch-cells", type=int, default=1000, help="cells of the batch row (default 1000)")
 
