@@ -7,7 +7,7 @@ import ast
 from pathlib import Path
 
 PKG = Path(__file__).resolve().parents[1] / "src" / "optocell"
-WORKFLOW = ("specs", "io", "fit", "batch", "plot", "cli", "analysis")
+WORKFLOW = ("specs", "io", "fit", "batch", "plot", "cli", "analysis", "maps")
 #: known file circles outside issue 10's scope, with the reason (none may be added)
 KNOWN_CIRCLES = {frozenset({"reduced.py", "reduced_cache.py"}): "the persistent cache stores ReducedModel objects"}
 
@@ -69,3 +69,5 @@ def test_workflow_folders_import_one_way():
     assert not both, both
     # the order today: cli > batch > specs > fit > io, analysis above io; the core below all
     assert ("specs", "batch") not in arrows and ("fit", "specs") not in arrows and ("io", "specs") not in arrows
+    # maps (issue 18): cli > batch > maps > specs > fit > io (maps may import specs, fit, io)
+    assert not {(low, "maps") for low in ("specs", "fit", "io")} & arrows
