@@ -47,7 +47,7 @@ class TractionMaps:
 
     ``tx_kPa, ty_kPa`` (n_frames, ny, nx) [kPa], NaN = no data; ``ux_um, uy_um`` the same shape
     [µm] or None; ``pixel_um`` the grid spacing [µm]; ``origin_um`` (x, y) of pixel [0, 0]'s
-    centre [µm]; ``times_s`` (n_frames,) [s] or None; ``frames`` (n_frames,) ints; ``mask``
+    centre [µm] (None: the grid's centre is (0, 0)); ``times_s`` (n_frames,) [s] or None; ``frames`` (n_frames,) ints; ``mask``
     (ny, nx) bool or None; ``record`` what was read: files, sha256, the format, every unit
     conversion. 2-D arrays are taken as one frame.
     """
@@ -57,7 +57,7 @@ class TractionMaps:
     pixel_um: float
     ux_um: Optional[np.ndarray] = None
     uy_um: Optional[np.ndarray] = None
-    origin_um: tuple = (0.0, 0.0)
+    origin_um: Optional[tuple] = None
     times_s: Optional[np.ndarray] = None
     frames: Optional[np.ndarray] = None
     mask: Optional[np.ndarray] = None
@@ -83,6 +83,9 @@ class TractionMaps:
         if not (p > 0 and np.isfinite(p)):
             raise InputError(f"pixel_um: must be a finite number > 0 µm, got {self.pixel_um!r}")
         put("pixel_um", p)
+        if self.origin_um is None:  # the grid's centre at (0, 0), as imaging's origin="center"
+            ny, nx = tx.shape[1:]
+            put("origin_um", (-(nx - 1) / 2 * p, (ny - 1) / 2 * p))
         ox, oy = (float(v) for v in self.origin_um)
         put("origin_um", (ox, oy))
         self._check_frames(tx.shape[0])

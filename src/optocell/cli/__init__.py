@@ -30,6 +30,7 @@ SUBCOMMANDS = [
     "batch",
     "sweep",
     "pattern",
+    "map",
     "cache",
 ]
 
@@ -112,6 +113,7 @@ def _quick_exit(code: int) -> None:
 def _main(argv: list, command) -> int:
     parser = build_parser(only=command)
     args = parser.parse_args(argv)
+    args.argv = list(argv)  # the command line, recorded by commands that write result files
     level = logging.WARNING - 10 * min(args.verbose, 2)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
     if not getattr(args, "func", None):

@@ -268,6 +268,7 @@ def _read_pytfm(path: Path, opts: dict) -> TractionMaps:
     arrays = {"tx": np.stack(tx), "ty": np.stack(ty), "dx": np.stack(dx) if dx else None,
               "dy": np.stack(dy) if dy else None}
     _check_shapes(arrays, source)
+    pixel = _map_pixel(opts.get("map_pixel_um"), None, source)
     t_unit = opts.get("traction_unit") or "Pa"
     t_factor = _traction_factor(t_unit, "traction_unit", source)
     rec.convert(f"traction {t_unit} -> kPa (x {t_factor:g})")
@@ -276,7 +277,6 @@ def _read_pytfm(path: Path, opts: dict) -> TractionMaps:
         d_unit = opts.get("displacement_unit") or "px"
         d_factor = _displacement_factor(d_unit, opts.get("bead_pixel_um"), "displacement_unit", source)
         rec.convert(f"displacement {d_unit} -> um (x {d_factor:g})")
-    pixel = _map_pixel(opts.get("map_pixel_um"), None, source)
     names = [p.name for p in prefixes]
     frames = [int(n) if n.isdigit() else i for i, n in enumerate(names)]
     rec.data["prefixes"] = names

@@ -333,6 +333,9 @@ FIT_UNSET = (("fit", None), ("batch", None), ("conditions", None))
 DECAY, ENERGY, ACTIN, ADHESION, IMAGES, SAMPLES = ("analyze decay", "analyze energy", "analyze actin",
                                                    "analyze adhesion", "analyze images", "analyze samples")
 ANALYZE = (DECAY, ENERGY, ACTIN, ADHESION, IMAGES, SAMPLES)
+#: the subcommands of ``optocell map`` that read maps (issue 18); ``map fit`` adds its own rows
+MAP_INFO, MAP_ENERGY, MAP_SYNTH = "map info", "map energy", "map synth"
+MAP_READ = (MAP_INFO, MAP_ENERGY, MAP_SYNTH)
 #: the entry kinds of the disk cache (optocell.cache.load_or_build callers; legacy: files of optocell 0.1)
 CACHE_KINDS = ("mesh", "ops", "adhq", "reduced", "legacy")
 
@@ -402,11 +405,16 @@ OPTIONS = [
     Option("h_c", "--h-c", "h_c_um", "float", 1.0, "(0, inf)", "contractile layer thickness [µm]",
            SIM + FIT + COND + ("analytic",), "model", limits="[1e-4, 1e5]"),
     Option("E_s", "--E-s", "E_s_kPa", "float", 4.47, "(0, inf)", "substrate Young's modulus [kPa]",
-           SIM + FIT + COND + ("analytic",), "model", limits="[1e-6, 1e9]"),
-    Option("nu_s", "--nu-s", "nu_s", "float", 0.5, "(-1, 0.5]", "substrate Poisson ratio", SIM + FIT + COND, "model",
-           what="Poisson ratio"),
-    Option("h_s", "--h-s", "h_s_um", "float", 50.0, "(0, inf)", "substrate thickness [µm]", SIM + FIT + COND, "model",
-           limits="[1e-4, 1e15]"),  # (1e9: the semi-infinite substrate of the H example)
+           SIM + FIT + COND + ("analytic", MAP_ENERGY, MAP_SYNTH), "model", limits="[1e-6, 1e9]",
+           variants=(variant(MAP_ENERGY, default=None, help="substrate Young's modulus [kPa], to compute the "
+                             "displacement of maps that hold only traction"),
+                     variant(MAP_SYNTH, default=None, help="substrate Young's modulus of the FTTC [kPa]"))),
+    Option("nu_s", "--nu-s", "nu_s", "float", 0.5, "(-1, 0.5]", "substrate Poisson ratio",
+           SIM + FIT + COND + (MAP_ENERGY, MAP_SYNTH), "model", what="Poisson ratio"),
+    Option("h_s", "--h-s", "h_s_um", "float", 50.0, "(0, inf)", "substrate thickness [µm]",
+           SIM + FIT + COND + (MAP_ENERGY, MAP_SYNTH), "model", limits="[1e-4, 1e15]",
+           variants=tuple(variant(c, default=None, help="substrate thickness [µm] (default: a half-space)")
+                          for c in (MAP_ENERGY, MAP_SYNTH))),  # (1e9: the semi-infinite substrate of the H example)
     Option("L_c", "--L-c", "L_c_um", "float", 50.0, "(0, inf)", "lateral cell size in h_eff, Eq. 8 [µm]", SIM + FIT + COND, "model",
            limits="[1e-4, 1e5]"),
     Option("k_a", "--k-a", "k_a_nN_per_um", "float", 2.5, "(0, inf)", "adhesion bond stiffness [nN/µm]", SIM + FIT + COND, "model",
@@ -482,7 +490,9 @@ OPTIONS = [
     Option("energy_unit", "--energy-unit", "energy_unit", "str", None, None,
            "data: unit of an energy column whose name carries none: J, mJ, uJ, nJ, pJ, fJ or aJ", FIT + (ENERGY,), "fit"),
     Option("frame_interval", "--frame-interval", "frame_interval_s", "float", None, "(0, inf)",
-           "data: seconds per frame, for a frame column [s]", FIT + (ENERGY,), "fit"),
+           "data: seconds per frame, for a frame column [s]", FIT + (ENERGY,) + MAP_READ, "fit",
+           variants=tuple(variant(c, help="maps: seconds per frame of a stack (time_s = frame x interval) [s]")
+                          for c in MAP_READ)),
     Option("columns", "--columns", "columns", "str", None, None,
            "data: column names of a header-less file, comma-separated (e.g. time_min,strain_energy_J)", FIT + (ENERGY,), "fit"),
     Option("retry_failed", "--retry-failed", "retry_failed", "bool", False, None,
@@ -492,7 +502,9 @@ OPTIONS = [
     # optocell analyze: the experiment-side analyses (Fig. S1)
     Option("mask", "--mask", "mask_image", "path", None, None,
            "cell mask image (non-zero = cell); decay: the cell outline instead of --pattern (needs --pixel-size)",
-           (DECAY, ACTIN, ADHESION), "analysis", required=(ADHESION,)),
+           (DECAY, ACTIN, ADHESION, MAP_INFO, MAP_ENERGY), "analysis", required=(ADHESION,),
+           variants=tuple(variant(c, help="cell mask (PNG/TIFF/npy, non-zero = cell) at the map's resolution or "
+                                  "covering its field of view; holes are filled") for c in (MAP_INFO, MAP_ENERGY))),
     Option("polygon", "--polygon", "polygon_file", "path", None, None,
            "cell outline as polygon CSV (x_um,y_um) or NPY (N,2), instead of --pattern", (DECAY,), "analysis"),
     Option("center", "--center", "center_um", "xy", (0.0, 0.0), None,
@@ -521,21 +533,43 @@ OPTIONS = [
            "analysis"),
     Option("background", "--background", "background", "float", 0.0, "(-inf, inf)",
            "adhesion: intensity subtracted before integrating", (ADHESION, IMAGES), "analysis"),
+    # -- maps: reading and measuring (issue 18)
+    Option("map_pixel_size", "--map-pixel-size", "map_pixel_size_um", "float", None, "(0, inf)",
+           "maps: grid spacing of the maps [µm] (pyTFM output and stacks without metadata)", MAP_READ, "command"),
+    Option("bead_pixel_size", "--bead-pixel-size", "bead_pixel_size_um", "float", None, "(0, inf)",
+           "maps: µm per pixel of the bead images, for displacements in pixels [µm]", MAP_READ, "command"),
+    Option("traction_unit", "--traction-unit", "traction_unit", "str", None, ("Pa", "kPa"),
+           "maps: unit of a stack's traction arrays (pyTFM and .mat: Pa)", MAP_READ, "command"),
+    Option("displacement_unit", "--displacement-unit", "displacement_unit", "str", None, ("px", "um", "m"),
+           "maps: unit of a stack's displacement arrays (px needs --bead-pixel-size)", MAP_READ, "command"),
+    Option("stack_cell", "--cell", "stack_cell", "int", None, "[0, inf)",
+           "maps: which cell of a (y, x, t, cell) stack (index along the last axis)", MAP_READ, "command"),
+    Option("noise", "--noise", "noise", "float", 0.02, "[0, inf)",
+           "synth: displacement noise, standard deviation as a fraction of the largest displacement", (MAP_SYNTH,),
+           "command"),
+    Option("tikhonov", "--tikhonov", "tikhonov", "float", 0.0, "[0, inf)",
+           "synth: Tikhonov parameter of the FTTC inverse (dimensionless, see docs/maps.md)", (MAP_SYNTH,), "command"),
+    Option("map_format", "--format", "map_format", "str", None, ("npz", "pytfm", "npy", "tiff", "mat", "csv"),
+           "synth: output format (default: from the --out suffix, .npz when none)", (MAP_SYNTH,), "command"),
     # output
     Option("out", "--out", "out", "path", None, None, "output folder (see the command's description for its files)",
-           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo") + PAT + ANALYZE, "output",
-           required=("batch", "sweep", SAMPLES) + PAT, defaults=(("demo", "optocell-demo"),),
-           variants=(variant("pattern export", help="output file (.geojson); a file, not a folder"),)),
+           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo") + PAT + ANALYZE + (MAP_ENERGY, MAP_SYNTH),
+           "output", required=("batch", "sweep", SAMPLES, MAP_SYNTH) + PAT, defaults=(("demo", "optocell-demo"),),
+           variants=(variant("pattern export", help="output file (.geojson); a file, not a folder"),
+                     variant(MAP_ENERGY, help="output folder: energy.csv (one row per frame) and energy.json"),
+                     variant(MAP_SYNTH, help="output file or prefix of the synthetic maps (format: --format)"))),
     Option("overwrite", "--overwrite", "overwrite", "bool", False, None,
            "write into an --out folder holding files optocell did not write (they are kept)",
-           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo") + ANALYZE, "output"),
+           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo") + ANALYZE + (MAP_ENERGY,), "output"),
     Option("force", "--force", "force", "bool", False, None,
            "run even if the mesh or image is estimated not to fit in memory",
            ("static", "simulate", "fit", "batch", "sweep", "init") + ANALYZE[:-1], "output",
            variants=(variant("init", help="overwrite an existing file"),)),
     Option("json", "--json", "json", "bool", False, None, "print the result as one JSON object",
-           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo", "cache") + PAT + ANALYZE, "output"),
-    Option("seed", "--seed", "seed", "int", 1, "[0, inf)", "noise seed for the synthetic data", ("demo",), "command"),
+           ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo", "cache") + PAT + ANALYZE + MAP_READ,
+           "output"),
+    Option("seed", "--seed", "seed", "int", 1, "[0, inf)", "noise seed for the synthetic data", ("demo", MAP_SYNTH),
+           "command"),
     Option("for_command", "--for", "for_command", "str", "simulate", ("simulate", "static"),
            "which command the template is for", ("init", "validate-config"), "command",
            variants=(variant("validate-config", allowed=("simulate", "static", "sweep", "conditions"), default=None,
@@ -569,7 +603,9 @@ BY_KEY = {o.key: o for o in OPTIONS}
 #: field names used by library messages that are not a row name or key
 LIBRARY_NAMES = {"d": "bond_spacing", "grading": "mesh_grading", "outline": "hazard_outline",
                  "hazard outline": "hazard_outline", "sigma_back_kPa": "sigma_back", "pa-time": "pa_time",
-                 "no_plots": "no_plot"}
+                 "no_plots": "no_plot",
+                 # maps (issue 18): the keyword arguments of optocell.io.maps.read_maps
+                 "map_pixel_um": "map_pixel_size", "bead_pixel_um": "bead_pixel_size", "cell": "stack_cell"}
 
 
 def options_for(command: str) -> list:
