@@ -49,6 +49,7 @@ import hashlib
 import io as _io
 import json
 import logging
+import os
 import re
 from pathlib import Path
 from typing import Optional
@@ -334,7 +335,7 @@ def _read_npz(path: Path, opts: dict) -> TractionMaps:
 def _siblings(path: Path, suffixes: tuple) -> tuple:
     """(prefix, {name: file}) of a set of sibling array files PREFIX{Tx,Ty,Dx,Dy}.ext."""
     if path.is_dir():
-        prefix, ext = path / "", None
+        prefix, ext = f"{path}{os.sep}", None
     else:
         stem, ext = path.name, path.suffix
         if ext.lower() in suffixes:
@@ -345,7 +346,7 @@ def _siblings(path: Path, suffixes: tuple) -> tuple:
                     break
         else:
             ext = None
-        prefix = path.parent / stem
+        prefix = f"{path.parent}{os.sep}{stem}"
     found = {}
     for k in _STACK_NAMES:
         for e in ([ext] if ext else suffixes):
@@ -384,7 +385,7 @@ def _load_tiff(path: Path, rec: _Record):
     except (ValueError, OSError, tifffile.TiffFileError) as exc:
         raise InputError(f"{path}: cannot read as TIFF ({exc.__class__.__name__})") from None
     a = np.asarray(a, dtype=float)
-    if not shaped and a.ndim == 3:  # a plain multi-page TIFF: pages are frames
+    if a.ndim == 3 and (not shaped or meta.get("array_axes") == "t,y,x"):  # pages are frames
         a = np.moveaxis(a, 0, 2)
     meta.pop("shape", None)
     return a, meta
@@ -495,12 +496,15 @@ def _mat_frames_h5(path: Path):
 def _read_mat(path: Path, opts: dict) -> TractionMaps:
     rec = _Record("mat")
     rec.file(path)
+    import h5py
+
     try:
-        frames, settings = _mat_frames_scipy(path)
-    except NotImplementedError:  # MATLAB v7.3
-        frames, settings = _mat_frames_h5(path)
-        rec.data["format"] = "mat (v7.3, HDF5)"
-    except (ValueError, TypeError, OSError) as exc:
+        if h5py.is_hdf5(path):  # MATLAB v7.3
+            frames, settings = _mat_frames_h5(path)
+            rec.data["format"] = "mat (v7.3, HDF5)"
+        else:
+            frames, settings = _mat_frames_scipy(path)
+    except (ValueError, TypeError, OSError, KeyError, NotImplementedError) as exc:
         raise InputError(f"{path}: cannot read as a MATLAB file ({exc.__class__.__name__})") from None
     source = f"{path}"
     bead = opts.get("bead_pixel_um") or settings.get("micrometer_per_pix")
@@ -644,8 +648,7 @@ def _read_csv(path: Path, opts: dict) -> TractionMaps:
 
 # --------------------------------------------------------------------------- the reader
 def _pytfm_file(p: Path) -> bool:
-    return p.suffix == ".npy" and p.name[:-4].endswith(("tx", "ty")) and p.name[-6] in "xy" and \
-        Path(f"{str(p)[:-6]}tx.npy").is_file()
+    return p.suffix == ".npy" and p.name[:-4].endswith(("tx", "ty")) and Path(f"{str(p)[:-6]}tx.npy").is_file()
 
 
 def detect_format(path) -> str:
@@ -767,7 +770,9 @@ def _write_tiff(maps: TractionMaps, prefix: str) -> list:
     for k, v in _image_stack(maps).items():
         path = Path(f"{prefix}{k}.tif")
         with atomic_path(path) as tmp:
-            tifffile.imwrite(tmp, v.astype(np.float64), metadata=_meta(maps))
+            pages = np.moveaxis(v, 2, 0)  # one page per frame, as microscopy stacks are
+            tifffile.imwrite(tmp, pages.astype(np.float64), photometric="minisblack",
+                             metadata=_meta(maps, array_axes="t,y,x"))
         written.append(path)
     return written
 
