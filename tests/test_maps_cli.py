@@ -184,3 +184,34 @@ def test_synth_writes_every_format_and_reads_back_the_same_numbers(capsys, tmp_p
     code, text, err = _run(capsys, ["map", "info", str(path), "--json", *sizes])
     assert code == 0, err
     assert json.loads(text)["n_frames"] == back.n_frames == 2
+
+
+def _doc_commands(path: Path) -> list:
+    """The ``optocell ...`` lines of the bash blocks of a Markdown file (continuations joined)."""
+    import re
+
+    text = path.read_text(encoding="utf-8")
+    cmds = []
+    for block in re.findall(r"```bash\n(.*?)```", text, flags=re.S):
+        for line in block.replace("\\\n", " ").splitlines():
+            line = line.split("  #")[0].strip()
+            if line.startswith("optocell "):
+                cmds.append(line)
+    return cmds
+
+
+def test_the_commands_of_docs_maps_run_as_written(capsys, tmp_path, monkeypatch):
+    import shlex
+
+    root = Path(__file__).resolve().parents[1]
+    (tmp_path / "examples").symlink_to(root / "examples")
+    monkeypatch.chdir(tmp_path)
+    cmds = _doc_commands(root / "docs" / "maps.md")
+    readme = [c for c in _doc_commands(root / "README.md") if c.startswith("optocell map ") or "maps-energy/" in c]
+    assert len(cmds) >= 6 and readme
+    for cmd in cmds + readme:
+        code, out, err = _run(capsys, shlex.split(cmd)[1:])
+        assert code == 0, (cmd, err)
+    assert (tmp_path / "energy" / "energy.csv").is_file() and (tmp_path / "fit" / "fit.json").is_file()
+    fit = json.loads((tmp_path / "fit" / "fit.json").read_text())
+    assert abs(fit["t_act_s"] - 60) < 6 and abs(fit["t_rel_s"] - 300) < 6  # the stack's PA rise and relaxation
