@@ -154,6 +154,19 @@ def test_bad_input_is_one_line_exit_1_and_writes_nothing(capsys, tmp_path, case,
     assert "Traceback" not in err and not out.exists()
 
 
+def test_synth_bad_input_writes_nothing(capsys, tmp_path):
+    write_maps(_ring(n=8), tmp_path / "model.npz", "npz")
+    out = tmp_path / "syn.npz"
+    code, text, err = _run(capsys, ["map", "synth", str(tmp_path / "model.npz"), "--out", str(out)])
+    assert code == 1 and err.strip().splitlines() == [
+        "optocell map: error: --E-s (E_s): map synth inverts the noisy displacement by FTTC; give the substrate's "
+        "--E-s [kPa] (and --nu-s, --h-s)"]
+    code, text, err = _run(capsys, ["map", "synth", str(tmp_path / "model.npz"), "--E-s", "5", "--noise", "-1",
+                                    "--out", str(out)])
+    assert code == 1 and "--noise: " in err and len(err.strip().splitlines()) == 1
+    assert not out.exists() and not list(tmp_path.glob("syn*"))
+
+
 @pytest.mark.parametrize("fmt, name", [("npz", "s.npz"), ("csv", "s.csv"), ("mat", "s.mat"), ("tiff", "s.tif"),
                                        ("npy", "s.npy"), ("pytfm", "s01")])
 def test_synth_writes_every_format_and_reads_back_the_same_numbers(capsys, tmp_path, fmt, name):

@@ -46,6 +46,12 @@ def test_every_format_round_trips(tmp_path, fmt, name, kw):
     assert all(len(f["sha256"]) == 64 for f in back.record["files"])
     if fmt in ("npz", "npy", "tiff", "csv"):  # formats that keep the times
         np.testing.assert_allclose(back.times_s, m.times_s)
+    if fmt == "npz":  # the mask and the record travel with optocell's npz
+        mask = np.zeros(m.shape, bool)
+        mask[1:4, 2:6] = True
+        write_maps(m.with_mask(mask, {"path": "cell.png"}), tmp_path / "k.npz", "npz")
+        k = read_maps(tmp_path / "k.npz")
+        assert np.array_equal(k.mask, mask) and k.record["source_record"]["mask"] == {"path": "cell.png"}
     only_t = _maps(frames=1, displacement=False, times=False)
     write_maps(only_t, tmp_path / f"b{name}", fmt)
     _same(only_t, read_maps(tmp_path / f"b{name}", map_pixel_um=0.8) if fmt == "pytfm" else

@@ -258,6 +258,9 @@ def run_synth(args) -> int:
                                   "the largest |u| of the frame", "tikhonov": args.tikhonov, "seed": args.seed,
               "E_s_kPa": args.E_s, "nu_s": args.nu_s, "h_s_um": args.h_s, **info,
               "inputs": _inputs(args, maps, {}), "software": software_versions()}
+    import dataclasses
+
+    synth = dataclasses.replace(synth, record={"synthesis": {k: v for k, v in record.items() if k != "software"}})
     written = write_maps(synth, target, fmt, bead_pixel_um=args.bead_pixel_size)
     side = Path(f"{target}.synth.json") if fmt not in ("npy", "tiff") else Path(f"{target}synth.json")
     written.append(write_json(side, record))

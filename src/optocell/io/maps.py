@@ -312,6 +312,8 @@ def _stack_maps(found: dict, meta: dict, source: str, rec: _Record, opts: dict) 
             rec.convert(f"displacement {d_unit} -> um (x {d_factor:g})")
     pixel = _map_pixel(opts.get("map_pixel_um"), meta.get("map_pixel_um"), source)
     times = meta.get("times_s") if opts.get("frame_interval_s") is None else None
+    if "record" in meta:
+        rec.data["source_record"] = meta["record"]
     return _assemble(arrays, source=source, pixel_um=pixel, t_factor=t_factor, d_factor=d_factor, rec=rec,
                      frames=meta.get("frames"), times=times, frame_interval_s=opts.get("frame_interval_s"),
                      origin_um=meta.get("origin_um"), mask=meta.get("mask"))
@@ -722,11 +724,22 @@ def read_maps(path, *, map_pixel_um=None, bead_pixel_um=None, traction_unit=None
 # --------------------------------------------------------------------------- writers
 def _meta(maps: TractionMaps, **extra) -> dict:
     meta = {"traction_unit": "kPa", "displacement_unit": "um", "map_pixel_um": maps.pixel_um,
-            "origin_um": list(maps.origin_um), "frames": [int(f) for f in maps.frames], "y_axis": "image rows"}
+            "origin_um": list(maps.origin_um), "frames": [int(f) for f in maps.frames],
+            "y_components": "along increasing row (image axes)"}
     if maps.times_s is not None:
         meta["times_s"] = [float(t) for t in maps.times_s]
+    if maps.record:  # where the maps came from (files, sha256, conversions; a synthesis's command line)
+        meta["record"] = json.loads(json.dumps(maps.record, default=_plain))
     meta.update(extra)
     return meta
+
+
+def _plain(o):
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    return str(o)
 
 
 def _image_stack(maps: TractionMaps) -> dict:
