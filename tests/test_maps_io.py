@@ -196,3 +196,43 @@ def test_masks_resampled_by_area_and_holes_filled(tmp_path):
     np.save(tmp_path / "e.npy", np.zeros((10, 15)))
     with pytest.raises(InputError, match=r"^mask: mask '.*e.npy' is empty"):
         apply_mask(maps, tmp_path / "e.npy")
+
+
+def test_fuzz_csv_and_npz_maps_are_read_or_refused_in_one_line(tmp_path):
+    """Random tables and arrays: read_maps returns maps or raises one InputError line, nothing else."""
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+
+    names = st.sampled_from(["x_um", "y_um", "tx_Pa", "ty_Pa", "ux_um", "uy_px", "frame", "time_s", "x", "Tx (kPa)",
+                             "ty [N]", "foo", "y_m", "time_min"])
+    cells = st.one_of(st.integers(-3, 3).map(str), st.sampled_from(["", "nan", "inf", "x", "1e309", "0.5"]))
+
+    @settings(max_examples=40, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
+    @given(st.lists(names, min_size=1, max_size=7), st.integers(0, 12), st.data())
+    def csv_case(header, n, data):
+        rows = [",".join(data.draw(cells) for _ in header) for _ in range(n)]
+        p = tmp_path / "f.csv"
+        p.write_text(",".join(header) + "\n" + "\n".join(rows) + "\n")
+        _read_or_refuse(p, bead_pixel_um=0.5)
+
+    arrays = st.sampled_from([np.ones((3, 4)), np.full((3, 4), np.nan), np.ones((3, 4, 2)), np.ones((2, 2, 2, 2)),
+                              np.array([[np.inf, 1.0], [1.0, 1.0]]), np.ones(5), np.zeros((0, 3))])
+
+    @settings(max_examples=40, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
+    @given(st.dictionaries(st.sampled_from(["Tx", "Ty", "Dx", "Dy", "tx", "mask"]), arrays, max_size=4))
+    def npz_case(content):
+        p = tmp_path / "f.npz"
+        np.savez(p, **content)
+        _read_or_refuse(p, map_pixel_um=1.0, traction_unit="Pa", displacement_unit="um")
+
+    csv_case()
+    npz_case()
+
+
+def _read_or_refuse(path, **kw):
+    try:
+        m = read_maps(path, **kw)
+    except InputError as exc:
+        assert "\n" not in str(exc) and str(exc)
+        return
+    assert isinstance(m, TractionMaps) and m.valid.any()

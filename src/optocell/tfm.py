@@ -38,7 +38,7 @@ Grids: arrays are indexed [row, column] = [y, x] with spacing ``pixel_um`` on bo
 convolution is the continuous one discretised on the grid (u = ifft2(G̃ · fft2(T)); the pixel
 area cancels). ``pad=True`` zero-pads to at least twice the size (scipy.fft.next_fast_len) so
 the periodic FFT does not wrap the field of one edge onto the other; ``pad=False`` is the exact
-periodic convolution. NaN entries are taken as zero.
+periodic convolution. NaN (and infinite) entries are taken as zero.
 """
 
 from __future__ import annotations
@@ -117,7 +117,7 @@ def _check_pair(a, b, names):
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     if a.ndim != 2 or a.shape != b.shape:
         raise InputError(f"{names}: expected two 2-D arrays of one shape, got {a.shape} and {b.shape}")
-    return np.nan_to_num(a, nan=0.0), np.nan_to_num(b, nan=0.0)
+    return np.where(np.isfinite(a), a, 0.0), np.where(np.isfinite(b), b, 0.0)
 
 
 def forward_displacement(tx, ty, pixel_um: float, E_kPa: float, nu: float, h_um=None, pad: bool = True):

@@ -194,6 +194,9 @@ def _assemble(arrays: dict, *, source: str, pixel_um: float, t_factor: float, d_
               image_axes: bool = True) -> TractionMaps:
     """(t, y, x) arrays ``tx, ty[, dx, dy]`` in file units → TractionMaps (y flipped to up)."""
     _check_shapes(arrays, source)
+    for k, a in arrays.items():
+        if a is not None and np.isinf(a).any():
+            raise InputError(f"{source}: {k} holds infinite values (NaN marks a pixel without data)")
     tx = arrays["tx"] * t_factor
     ty = arrays["ty"] * t_factor
     _check_finite_frames(tx, source)
