@@ -45,7 +45,7 @@ def ring_maps() -> TractionMaps:
     r = np.hypot(X, Y)
     mag = -T0 * np.exp(-((r - R) ** 2) / (2 * W * W))
     tx, ty = mag * X / r, mag * Y / r
-    ux, uy = tfm.forward_displacement(tx, ty, MAP_UM, E, NU, H)
+    ux, uy = tfm.forward_displacement(tx, ty, MAP_UM, E, NU, H, y_up=True)
     return TractionMaps(tx_kPa=tx, ty_kPa=ty, ux_um=ux, uy_um=uy, pixel_um=MAP_UM)
 
 

@@ -35,7 +35,7 @@ def _ring(n=24, pixel=2.0, R=12.0, w=3.0, t0=0.5, E=10.0, nu=0.49, h=None, frame
     r = np.hypot(X, Y)
     mag = -t0 * np.exp(-((r - R) ** 2) / (2 * w * w))
     tx, ty = mag * X / r, mag * Y / r
-    ux, uy = tfm.forward_displacement(tx, ty, pixel, E, nu, h)
+    ux, uy = tfm.forward_displacement(tx, ty, pixel, E, nu, h, y_up=True)
     rep = lambda a: np.repeat(a[None], frames, axis=0)
     return TractionMaps(tx_kPa=rep(tx), ty_kPa=rep(ty), ux_um=rep(ux), uy_um=rep(uy), pixel_um=pixel)
 

@@ -86,7 +86,7 @@ def test_mask_nan_holes_and_the_forward_energy():
     rows, info = measure_maps(bare)
     assert rows[0].strain_energy_pJ is None and info["energy_from"].startswith("missing")
     rows, info = measure_maps(bare, E_kPa=10.0, nu=0.5, h_um=None)
-    fx, fy = tfm.forward_displacement(np.nan_to_num(tx), ty, 2.0, 10.0, 0.5)
+    fx, fy = tfm.forward_displacement(np.nan_to_num(tx), ty, 2.0, 10.0, 0.5, y_up=True)
     ok = np.isfinite(tx)
     assert rows[0].strain_energy_pJ == pytest.approx(0.5 * np.sum((np.nan_to_num(tx) * fx)[ok]) * 4.0 * 1e-3)
     assert rows[0].strain_energy_pJ > 0 and "E_s = 10 kPa" in info["energy_from"]

@@ -172,3 +172,24 @@ def test_bad_inputs_name_the_field():
         tfm.fttc_traction(np.zeros((4, 4)), np.zeros((4, 4)), 1.0, E, NU, tikhonov=-1)
     with pytest.raises(InputError, match="ux, uy: expected two 2-D arrays of one shape"):
         tfm.fttc_traction(np.zeros((4, 4)), np.zeros((4, 5)), 1.0, E, NU)
+
+
+def test_y_up_arrays_need_the_y_up_flag():
+    """optocell's maps have y towards row 0: with ``y_up=True`` the dipole's displacement matches
+    the closed form in those coordinates; without it the shear coupling has the wrong sign."""
+    n, pixel, s, d = 128, 0.5, 0.5, 4.0
+    X, Y = _grid(n, pixel)
+    Y = Y[::-1]  # y decreases with the row (y up)
+    F = np.array([1.0, 3.0])  # mostly along +y: up
+    g = lambda y0: np.exp(-(X**2 + (Y - y0) ** 2) / (2 * s * s)) / (2 * np.pi * s * s)
+    tx, ty = F[0] * (g(d / 2) - g(-d / 2)), F[1] * (g(d / 2) - g(-d / 2))
+    ax, ay = _boussinesq_point(F, X, Y, 0, d / 2, E, NU)
+    bx, by = _boussinesq_point(-F, X, Y, 0, -d / 2, E, NU)
+    ex, ey = ax + bx, ay + by
+    ring = (np.hypot(X, Y) > 8) & (np.hypot(X, Y) < 20)
+    err = lambda u: np.hypot(u[0] - ex, u[1] - ey)[ring].max() / np.hypot(ex, ey)[ring].max()
+    assert err(tfm.forward_displacement(tx, ty, pixel, E, NU, y_up=True)) < 0.01
+    assert err(tfm.forward_displacement(tx, ty, pixel, E, NU)) > 0.1  # image axes assumed: wrong here
+    u = tfm.forward_displacement(tx, ty, pixel, E, NU, 20.0, pad=False, y_up=True)
+    back = tfm.fttc_traction(*u, pixel, E, NU, 20.0, pad=False, y_up=True)
+    assert np.hypot(back[0] - tx, back[1] - ty).max() < 1e-8 * np.abs(ty).max()

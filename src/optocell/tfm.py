@@ -34,7 +34,11 @@ G_ref = 2(1+ν) Δ/E, the half-space's transverse compliance at k = 1/Δ (Δ the
 filter g²/(g² + α²) = 1/(1 + λ²(kΔ)²) for the half-space (transverse): it halves the traction at
 k = 1/(λΔ). λ = 0 is the plain FTTC.
 
-Grids: arrays are indexed [row, column] = [y, x] with spacing ``pixel_um`` on both axes. The
+Grids: arrays are indexed [row, column] with spacing ``pixel_um`` on both axes; by default y
+(and the y components) point along increasing row, as in the image arrays TFM software writes.
+optocell's maps (:mod:`optocell.tractionmaps`) have y pointing up, towards row 0: pass
+``y_up=True`` and the y components are negated on the way in and out (the kernel's shear
+coupling G̃_xy changes sign under a flip of the y components alone, so this is not optional). The
 convolution is the continuous one discretised on the grid (u = ifft2(G̃ · fft2(T)); the pixel
 area cancels). ``pad=True`` zero-pads to at least twice the size (scipy.fft.next_fast_len) so
 the periodic FFT does not wrap the field of one edge onto the other; ``pad=False`` is the exact
@@ -120,13 +124,18 @@ def _check_pair(a, b, names):
     return np.where(np.isfinite(a), a, 0.0), np.where(np.isfinite(b), b, 0.0)
 
 
-def forward_displacement(tx, ty, pixel_um: float, E_kPa: float, nu: float, h_um=None, pad: bool = True):
+def forward_displacement(tx, ty, pixel_um: float, E_kPa: float, nu: float, h_um=None, pad: bool = True,
+                         y_up: bool = False):
     """Surface displacement (ux, uy) [µm] of the traction (tx, ty) [kPa] on a regular grid.
 
-    Rows are y, columns x, spacing ``pixel_um``; the traction is zero outside the array
+    Columns are x, rows y (``y_up=False``: y along increasing row; ``True``: towards row 0, as
+    optocell's maps), spacing ``pixel_um``; the traction is zero outside the array
     (``pad=True``: zero-padded FFT, no periodic wrap) or periodic (``pad=False``).
     """
     tx, ty = _check_pair(tx, ty, "tx, ty")
+    if y_up:
+        ux, uy = forward_displacement(tx, -ty, pixel_um, E_kPa, nu, h_um, pad)
+        return ux, -uy
     shape = tx.shape
     full = _padded_shape(shape, pad)
     Gxx, Gxy, Gyy = fourier_kernel(*wavevectors(full, pixel_um), E_kPa, nu, h_um)
@@ -137,15 +146,18 @@ def forward_displacement(tx, ty, pixel_um: float, E_kPa: float, nu: float, h_um=
 
 
 def fttc_traction(ux, uy, pixel_um: float, E_kPa: float, nu: float, h_um=None, tikhonov: float = 0.0,
-                  pad: bool = True):
+                  pad: bool = True, y_up: bool = False):
     """FTTC inverse: traction (tx, ty) [kPa] from the displacement (ux, uy) [µm].
 
     The mean displacement (drift) is removed and T̃(0) = 0; ``tikhonov`` = λ ≥ 0 is the
     dimensionless zero-order Tikhonov parameter (module docstring: α = λ·2(1+ν)Δ/E).
     ``pad=True`` zero-pads (the measured field is taken as zero outside the window, as pyTFM
-    does); ``pad=False`` inverts the periodic forward exactly.
+    does); ``pad=False`` inverts the periodic forward exactly; ``y_up`` as for the forward.
     """
     ux, uy = _check_pair(ux, uy, "ux, uy")
+    if y_up:
+        tx, ty = fttc_traction(ux, -uy, pixel_um, E_kPa, nu, h_um, tikhonov, pad)
+        return tx, -ty
     lam = float(tikhonov)
     if not (lam >= 0 and np.isfinite(lam)):
         raise InputError(f"tikhonov: must be a finite number >= 0, got {tikhonov!r}")

@@ -228,10 +228,10 @@ def synthesise(maps, *, noise: float, tikhonov: float, E_kPa: float, nu: float, 
         if maps.has_displacement:
             u, v = np.nan_to_num(maps.ux_um[i]), np.nan_to_num(maps.uy_um[i])
         else:
-            u, v = tfm.forward_displacement(maps.tx_kPa[i], maps.ty_kPa[i], maps.pixel_um, E_kPa, nu, h_um)
+            u, v = tfm.forward_displacement(maps.tx_kPa[i], maps.ty_kPa[i], maps.pixel_um, E_kPa, nu, h_um, y_up=True)
         s = float(noise * np.hypot(u, v).max())
         u, v = u + s * rng.standard_normal(u.shape), v + s * rng.standard_normal(v.shape)
-        a, b = tfm.fttc_traction(u, v, maps.pixel_um, E_kPa, nu, h_um, tikhonov=tikhonov)
+        a, b = tfm.fttc_traction(u, v, maps.pixel_um, E_kPa, nu, h_um, tikhonov=tikhonov, y_up=True)
         ok = maps.valid[i]
         rms.append(float(np.sqrt(np.mean((a - maps.tx_kPa[i])[ok] ** 2 + (b - maps.ty_kPa[i])[ok] ** 2))))
         tx.append(a), ty.append(b), ux.append(u), uy.append(v), sigmas.append(s)

@@ -131,7 +131,7 @@ def _displacement(maps: TractionMaps, i: int, E_kPa, nu, h_um):
         return None, None, None
     if nu is None:
         raise InputError("nu_s: computing the displacement from the traction needs the substrate Poisson ratio")
-    ux, uy = forward_displacement(maps.tx_kPa[i], maps.ty_kPa[i], maps.pixel_um, E_kPa, nu, h_um)
+    ux, uy = forward_displacement(maps.tx_kPa[i], maps.ty_kPa[i], maps.pixel_um, E_kPa, nu, h_um, y_up=True)
     where = "half-space" if h_um is None or not np.isfinite(h_um) else f"layer h_s = {float(h_um):g} µm"
     return ux, uy, f"forward displacement of the traction (E_s = {float(E_kPa):g} kPa, nu_s = {float(nu):g}, {where})"
 
