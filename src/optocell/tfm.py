@@ -47,6 +47,8 @@ periodic convolution. NaN (and infinite) entries are taken as zero.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import scipy.fft
 
@@ -83,6 +85,16 @@ def compliances(k, E_kPa: float, nu: float, h_um=None):
     return np.where(k > 0, gL, h / mu), np.where(k > 0, gT, h / mu)
 
 
+def _tensor(kx, ky, aL, aT):
+    """(xx, xy, yy) of the tensor aL k̂k̂ + aT (I − k̂k̂); at k = 0 the isotropic aT."""
+    k = np.hypot(kx, ky)
+    kk = np.where(k > 0, k, 1.0)
+    cx, cy = np.where(k > 0, kx / kk, 0.0), np.where(k > 0, ky / kk, 0.0)
+    xx = np.where(k > 0, aL * cx * cx + aT * (1.0 - cx * cx), aT)
+    yy = np.where(k > 0, aL * cy * cy + aT * (1.0 - cy * cy), aT)
+    return xx, (aL - aT) * cx * cy, yy
+
+
 def fourier_kernel(kx, ky, E_kPa: float, nu: float, h_um=None):
     """The Green's tensor (Gxx, Gxy, Gyy) in Fourier space: displacement µm per traction kPa.
 
@@ -91,22 +103,16 @@ def fourier_kernel(kx, ky, E_kPa: float, nu: float, h_um=None):
     and the k = 0 term).
     """
     kx, ky = np.broadcast_arrays(np.asarray(kx, float), np.asarray(ky, float))
-    k = np.hypot(kx, ky)
-    gL, gT = compliances(k, E_kPa, nu, h_um)
-    kk = np.where(k > 0, k, 1.0)
-    cx, cy = np.where(k > 0, kx / kk, 0.0), np.where(k > 0, ky / kk, 0.0)
-    Gxx = gL * cx * cx + gT * (1.0 - cx * cx)
-    Gyy = gL * cy * cy + gT * (1.0 - cy * cy)
-    Gxy = (gL - gT) * cx * cy
-    at0 = k == 0  # isotropic at k = 0 (both compliances equal there)
-    Gxx, Gyy = np.where(at0, gT, Gxx), np.where(at0, gT, Gyy)
-    return Gxx, Gxy, Gyy
+    gL, gT = compliances(np.hypot(kx, ky), E_kPa, nu, h_um)
+    return _tensor(kx, ky, gL, gT)
 
 
-def wavevectors(shape, pixel_um: float):
-    """(kx, ky) [rad/µm] of an FFT grid of ``shape`` = (ny, nx) with spacing ``pixel_um``."""
+def wavevectors(shape, pixel_um: float, real: bool = False):
+    """(kx, ky) [rad/µm] of an FFT grid of ``shape`` = (ny, nx) with spacing ``pixel_um``
+    (``real``: the half grid of ``scipy.fft.rfft2`` along x)."""
     ny, nx = shape
-    kx = 2.0 * np.pi * scipy.fft.fftfreq(nx, d=float(pixel_um))
+    fx = scipy.fft.rfftfreq if real else scipy.fft.fftfreq
+    kx = 2.0 * np.pi * fx(nx, d=float(pixel_um))
     ky = 2.0 * np.pi * scipy.fft.fftfreq(ny, d=float(pixel_um))
     return np.meshgrid(kx, ky)
 
@@ -117,11 +123,50 @@ def _padded_shape(shape, pad: bool):
     return tuple(scipy.fft.next_fast_len(2 * n, real=True) for n in shape)
 
 
+def _h_key(h_um):
+    return None if not _finite_h(h_um) else float(h_um)
+
+
+@functools.lru_cache(maxsize=32)
+def _forward_kernel(full: tuple, pixel_um: float, E_kPa: float, nu: float, h_um):
+    """The kernel on the rfft grid of ``full``, cached by its values (a stack reuses it)."""
+    kx, ky = wavevectors(full, pixel_um, real=True)
+    out = fourier_kernel(kx, ky, E_kPa, nu, h_um)
+    for a in out:
+        a.setflags(write=False)
+    return out
+
+
+@functools.lru_cache(maxsize=32)
+def _inverse_kernel(full: tuple, pixel_um: float, E_kPa: float, nu: float, h_um, tikhonov: float):
+    """The regularised inverse (Hxx, Hxy, Hyy): g/(g² + α²) on both eigen-directions, 0 at k = 0."""
+    kx, ky = wavevectors(full, pixel_um, real=True)
+    k = np.hypot(kx, ky)
+    gL, gT = compliances(k, E_kPa, nu, h_um)
+    alpha2 = (tikhonov * 2.0 * (1.0 + nu) * pixel_um / E_kPa) ** 2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sL = np.where(k > 0, gL / (gL**2 + alpha2), 0.0)
+        sT = np.where(k > 0, gT / (gT**2 + alpha2), 0.0)
+    out = _tensor(kx, ky, sL, sT)
+    for a in out:
+        a.setflags(write=False)
+    return out
+
+
 def _check_pair(a, b, names):
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     if a.ndim != 2 or a.shape != b.shape:
         raise InputError(f"{names}: expected two 2-D arrays of one shape, got {a.shape} and {b.shape}")
     return np.where(np.isfinite(a), a, 0.0), np.where(np.isfinite(b), b, 0.0)
+
+
+def _apply(K, a, b, shape, full):
+    """ifft(K · fft([a, b])) cut to ``shape`` (real FFTs)."""
+    A, B = scipy.fft.rfft2(a, s=full), scipy.fft.rfft2(b, s=full)
+    xx, xy, yy = K
+    x = scipy.fft.irfft2(xx * A + xy * B, s=full)[: shape[0], : shape[1]]
+    y = scipy.fft.irfft2(xy * A + yy * B, s=full)[: shape[0], : shape[1]]
+    return x, y
 
 
 def forward_displacement(tx, ty, pixel_um: float, E_kPa: float, nu: float, h_um=None, pad: bool = True,
@@ -136,13 +181,9 @@ def forward_displacement(tx, ty, pixel_um: float, E_kPa: float, nu: float, h_um=
     if y_up:
         ux, uy = forward_displacement(tx, -ty, pixel_um, E_kPa, nu, h_um, pad)
         return ux, -uy
-    shape = tx.shape
-    full = _padded_shape(shape, pad)
-    Gxx, Gxy, Gyy = fourier_kernel(*wavevectors(full, pixel_um), E_kPa, nu, h_um)
-    Tx, Ty = scipy.fft.fft2(tx, s=full), scipy.fft.fft2(ty, s=full)
-    ux = scipy.fft.ifft2(Gxx * Tx + Gxy * Ty).real[: shape[0], : shape[1]]
-    uy = scipy.fft.ifft2(Gxy * Tx + Gyy * Ty).real[: shape[0], : shape[1]]
-    return ux, uy
+    full = _padded_shape(tx.shape, pad)
+    K = _forward_kernel(full, float(pixel_um), float(E_kPa), float(nu), _h_key(h_um))
+    return _apply(K, tx, ty, tx.shape, full)
 
 
 def fttc_traction(ux, uy, pixel_um: float, E_kPa: float, nu: float, h_um=None, tikhonov: float = 0.0,
@@ -161,23 +202,6 @@ def fttc_traction(ux, uy, pixel_um: float, E_kPa: float, nu: float, h_um=None, t
     lam = float(tikhonov)
     if not (lam >= 0 and np.isfinite(lam)):
         raise InputError(f"tikhonov: must be a finite number >= 0, got {tikhonov!r}")
-    shape = ux.shape
-    full = _padded_shape(shape, pad)
-    kx, ky = wavevectors(full, pixel_um)
-    k = np.hypot(kx, ky)
-    gL, gT = compliances(k, E_kPa, nu, h_um)
-    alpha2 = (lam * 2.0 * (1.0 + float(nu)) * float(pixel_um) / float(E_kPa)) ** 2
-    with np.errstate(divide="ignore", invalid="ignore"):
-        sL = np.where(k > 0, gL / (gL**2 + alpha2), 0.0)  # regularised inverse compliances
-        sT = np.where(k > 0, gT / (gT**2 + alpha2), 0.0)
-    kk = np.where(k > 0, k, 1.0)
-    cx, cy = kx / kk, ky / kk
-    Ux = scipy.fft.fft2(ux - ux.mean(), s=full)
-    Uy = scipy.fft.fft2(uy - uy.mean(), s=full)
-    along = cx * Ux + cy * Uy  # longitudinal amplitude
-    across = -cy * Ux + cx * Uy  # transverse amplitude
-    Tx = sL * along * cx - sT * across * cy
-    Ty = sL * along * cy + sT * across * cx
-    tx = scipy.fft.ifft2(Tx).real[: shape[0], : shape[1]]
-    ty = scipy.fft.ifft2(Ty).real[: shape[0], : shape[1]]
-    return tx, ty
+    full = _padded_shape(ux.shape, pad)
+    K = _inverse_kernel(full, float(pixel_um), float(E_kPa), float(nu), _h_key(h_um), lam)
+    return _apply(K, ux - ux.mean(), uy - uy.mean(), ux.shape, full)

@@ -410,7 +410,8 @@ def _read_tiff(path: Path, opts: dict) -> TractionMaps:
 def _grid_points(x: np.ndarray, rows: np.ndarray, source: str, spacing=None, frame=None):
     """The grid of points: ``x`` grows with the column, ``rows`` with the row (both µm).
     Returns (row, col) indices, the shape (ny, nx), the spacing, x of column 0, rows of row 0."""
-    steps = [float(np.diff(np.unique(v)).min()) for v in (x, rows) if np.unique(v).size > 1]
+    uniq = [np.unique(v) for v in (x, rows)]
+    steps = [float(np.diff(u).min()) for u in uniq if u.size > 1]
     if len(steps) == 2 and not np.isclose(*steps, rtol=1e-6):
         raise InputError(f"{source}: the grid spacing differs in x ({steps[0]:g} µm) and y ({steps[1]:g} µm); "
                          "a map needs square pixels")
@@ -423,8 +424,8 @@ def _grid_points(x: np.ndarray, rows: np.ndarray, source: str, spacing=None, fra
         raise InputError(f"{source}: the points are not on a regular grid of spacing {sp:g} µm")
     col, row = np.round(col).astype(int), np.round(row).astype(int)
     shape = (int(row.max()) + 1, int(col.max()) + 1)
-    keys = set(zip(row.tolist(), col.tolist())) if frame is None else set(zip(frame.tolist(), row.tolist(), col.tolist()))
-    if len(keys) != row.size:
+    linear = row * shape[1] + col + (0 if frame is None else frame * (shape[0] * shape[1]))
+    if np.unique(linear).size != row.size:
         raise InputError(f"{source}: two points share one grid position" + ("" if frame is None else " in one frame"))
     return (row, col), shape, sp, x0, r0
 
@@ -595,14 +596,20 @@ def _read_csv_table(path: Path, rec: _Record):
     if len(lines) < 2:
         raise InputError(f"{path}: needs a header row and data rows")
     delim = next((d for d in ("\t", ";", ",") if d in lines[0]), None)
-    rows = list(csv.reader(lines, delimiter=delim)) if delim else [ln.split() for ln in lines]
-    header, body = [h.strip() for h in rows[0]], rows[1:]
-    bad = next((k for k, r in enumerate(body) if len(r) != len(header)), None)
+    header = [h.strip() for h in (next(csv.reader(lines[:1], delimiter=delim)) if delim else lines[0].split())]
+    try:  # the fast path: numpy's C parser (a clean numeric table)
+        values = np.loadtxt(lines[1:], delimiter=delim, dtype=float, ndmin=2)
+        if values.shape[1] == len(header):
+            return header, values
+    except ValueError:
+        pass
+    rows = list(csv.reader(lines[1:], delimiter=delim)) if delim else [ln.split() for ln in lines[1:]]
+    bad = next((k for k, r in enumerate(rows) if len(r) != len(header)), None)
     if bad is not None:
-        raise InputError(f"{path}: data row {bad + 1} has {len(body[bad])} fields, the header {len(header)}")
+        raise InputError(f"{path}: data row {bad + 1} has {len(rows[bad])} fields, the header {len(header)}")
     try:
         values = np.array([[float(c) if c.strip().lower() not in ("", "nan", "na") else np.nan for c in r]
-                           for r in body], dtype=float)
+                           for r in rows], dtype=float)
     except ValueError as exc:
         raise InputError(f"{path}: a value is not a number ({exc})") from None
     return header, values
@@ -765,7 +772,7 @@ def _write_npz(maps: TractionMaps, path: Path) -> list:
     if maps.mask is not None:
         arrays["mask"] = maps.mask
     buf = _io.BytesIO()
-    np.savez_compressed(buf, **arrays)
+    np.savez(buf, **arrays)  # uncompressed: TFM maps hardly compress and zlib costs seconds per stack
     with atomic_path(path) as tmp:
         tmp.write_bytes(buf.getvalue())
     return [path]
@@ -825,7 +832,7 @@ def _write_mat(maps: TractionMaps, path: Path, bead_pixel_um: float) -> list:
             res[0, i]["displacement"] = np.column_stack([maps.ux_um[i].ravel(), -maps.uy_um[i].ravel()]) / bead_pixel_um
     settings = {"micrometer_per_pix": float(bead_pixel_um), "meshsize": maps.pixel_um / bead_pixel_um}
     buf = _io.BytesIO()
-    scipy.io.savemat(buf, {"TFM_results": res, "TFM_settings": settings}, do_compression=True)
+    scipy.io.savemat(buf, {"TFM_results": res, "TFM_settings": settings})
     with atomic_path(path) as tmp:
         tmp.write_bytes(buf.getvalue())
     return [path]
@@ -835,16 +842,17 @@ def _write_csv(maps: TractionMaps, path: Path) -> list:
     X, Y = maps.xy_um()
     cols = ["x_um", "y_um", "tx_kPa", "ty_kPa"] + (["ux_um", "uy_um"] if maps.has_displacement else [])
     cols.append("time_s" if maps.times_s is not None else "frame")
-    lines = [",".join(cols)]
-    for i in range(maps.n_frames):
-        parts = [X.ravel(), Y.ravel(), maps.tx_kPa[i].ravel(), maps.ty_kPa[i].ravel()]
-        if maps.has_displacement:
-            parts += [maps.ux_um[i].ravel(), maps.uy_um[i].ravel()]
-        tag = repr(float(maps.times_s[i])) if maps.times_s is not None else str(int(maps.frames[i]))
-        for row in zip(*parts):
-            lines.append(",".join([*(repr(float(v)) for v in row), tag]))
+    n, px = maps.n_frames, X.size
+    tag = maps.times_s if maps.times_s is not None else maps.frames.astype(float)
+    parts = [np.tile(X.ravel(), n), np.tile(Y.ravel(), n), maps.tx_kPa.ravel(), maps.ty_kPa.ravel()]
+    if maps.has_displacement:
+        parts += [maps.ux_um.ravel(), maps.uy_um.ravel()]
+    parts.append(np.repeat(tag, px))
+    buf = _io.StringIO()
+    fmt = ["%.17g"] * (len(parts) - 1) + (["%.17g"] if maps.times_s is not None else ["%d"])
+    np.savetxt(buf, np.column_stack(parts), fmt=fmt, delimiter=",", header=",".join(cols), comments="")
     with atomic_path(path) as tmp:
-        tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
+        tmp.write_text(buf.getvalue(), encoding="utf-8")
     return [path]
 
 
