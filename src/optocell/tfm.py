@@ -127,7 +127,7 @@ def _h_key(h_um):
     return None if not _finite_h(h_um) else float(h_um)
 
 
-@functools.lru_cache(maxsize=32)
+@functools.lru_cache(maxsize=4)  # a few grids x substrates (each ~1.8 MB for a padded 190x190 map)
 def _forward_kernel(full: tuple, pixel_um: float, E_kPa: float, nu: float, h_um):
     """The kernel on the rfft grid of ``full``, cached by its values (a stack reuses it)."""
     kx, ky = wavevectors(full, pixel_um, real=True)
@@ -137,7 +137,7 @@ def _forward_kernel(full: tuple, pixel_um: float, E_kPa: float, nu: float, h_um)
     return out
 
 
-@functools.lru_cache(maxsize=32)
+@functools.lru_cache(maxsize=4)  # a few grids x substrates (each ~1.8 MB for a padded 190x190 map)
 def _inverse_kernel(full: tuple, pixel_um: float, E_kPa: float, nu: float, h_um, tikhonov: float):
     """The regularised inverse (Hxx, Hxy, Hyy): g/(g² + α²) on both eigen-directions, 0 at k = 0."""
     kx, ky = wavevectors(full, pixel_um, real=True)
