@@ -161,7 +161,9 @@ def run_energy(args) -> int:
                          "(and `nu_s`, `h_s`) to compute it from the traction")
     frames = [{k: _finite(v) for k, v in r.to_dict().items()} for r in rows]
     result = dict(frames[0]) if len(frames) == 1 else {"n_frames": len(frames), "frames": frames}
-    result.update(region=info["region"], energy_from=info["energy_from"])
+    from ..specs.spec import cli_fields
+
+    result.update(region=info["region"], energy_from=cli_fields(info["energy_from"], "map energy"))
     written = []
     if args.out is not None:
         from ..io.atomic import staged_dir, write_csv, write_json
