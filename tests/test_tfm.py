@@ -28,16 +28,18 @@ def _boussinesq_point(F, X, Y, x0, y0, E, nu):
     return pre * ((1 - nu) * F[0] + nu * dot * ex), pre * ((1 - nu) * F[1] + nu * dot * ey)
 
 
-def test_half_space_kernel_matches_the_boussinesq_point_load_in_real_space():
+@pytest.mark.parametrize("h", [None, 1e5])
+def test_half_space_kernel_matches_the_boussinesq_point_load_in_real_space(h):
     """Two opposite Gaussian loads (net force 0, so the k = 0 choice does not matter): the
-    displacement 8-20 µm away equals the superposed point-load solution to 1 %."""
+    displacement 8-20 µm away equals the superposed point-load solution to 1 %, for the
+    half-space and for a 100-mm layer (h → ∞)."""
     n, pixel, s, d = 256, 0.5, 0.5, 4.0
     X, Y = _grid(n, pixel)
     F = np.array([3.0, 1.0])  # nN
     g = lambda x0: np.exp(-((X - x0) ** 2 + Y**2) / (2 * s * s)) / (2 * np.pi * s * s)  # 1/µm²
     tx = F[0] * (g(d / 2) - g(-d / 2))
     ty = F[1] * (g(d / 2) - g(-d / 2))
-    ux, uy = tfm.forward_displacement(tx, ty, pixel, E, NU)
+    ux, uy = tfm.forward_displacement(tx, ty, pixel, E, NU, h)
     ax, ay = _boussinesq_point(F, X, Y, d / 2, 0, E, NU)
     bx, by = _boussinesq_point(-F, X, Y, -d / 2, 0, E, NU)
     r = np.hypot(X, Y)
@@ -193,3 +195,13 @@ def test_y_up_arrays_need_the_y_up_flag():
     u = tfm.forward_displacement(tx, ty, pixel, E, NU, 20.0, pad=False, y_up=True)
     back = tfm.fttc_traction(*u, pixel, E, NU, 20.0, pad=False, y_up=True)
     assert np.hypot(back[0] - tx, back[1] - ty).max() < 1e-8 * np.abs(ty).max()
+
+
+def test_thin_layer_in_real_space_is_local_shear():
+    """A broad load (σ = 6 µm) on a 0.5-µm layer: u = T h/μ pointwise to 1 % of the peak (the
+    k = 0 term of the layer is kept: a net force is fine on a bonded layer)."""
+    X, Y = _grid(128, 0.5)
+    tx = np.exp(-(X**2 + Y**2) / (2 * 36.0))
+    ux, uy = tfm.forward_displacement(tx, 0 * tx, 0.5, E, NU, 0.5)
+    mu = E / (2 * (1 + NU))
+    assert np.abs(ux - tx * 0.5 / mu).max() < 0.01 * 0.5 / mu and np.abs(uy).max() < 0.01 * 0.5 / mu
