@@ -198,10 +198,12 @@ def test_y_up_arrays_need_the_y_up_flag():
 
 
 def test_thin_layer_in_real_space_is_local_shear():
-    """A broad load (σ = 6 µm) on a 0.5-µm layer: u = T h/μ pointwise to 1 % of the peak (the
-    k = 0 term of the layer is kept: a net force is fine on a bonded layer)."""
+    """A broad load (σ = 6 µm) on a 0.25-µm layer: u = T h/μ pointwise to 1 % of the peak
+    (measured 0.3 %; 1.2 % for h = 0.5 µm: the error is O((kh)²)); the layer's k = 0 term is
+    kept: a net force is fine on a bonded layer."""
     X, Y = _grid(128, 0.5)
     tx = np.exp(-(X**2 + Y**2) / (2 * 36.0))
-    ux, uy = tfm.forward_displacement(tx, 0 * tx, 0.5, E, NU, 0.5)
+    h = 0.25
+    ux, uy = tfm.forward_displacement(tx, 0 * tx, 0.5, E, NU, h)
     mu = E / (2 * (1 + NU))
-    assert np.abs(ux - tx * 0.5 / mu).max() < 0.01 * 0.5 / mu and np.abs(uy).max() < 0.01 * 0.5 / mu
+    assert np.abs(ux - tx * h / mu).max() < 0.01 * h / mu and np.abs(uy).max() < 0.01 * h / mu
