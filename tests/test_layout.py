@@ -7,7 +7,7 @@ import ast
 from pathlib import Path
 
 PKG = Path(__file__).resolve().parents[1] / "src" / "optocell"
-WORKFLOW = ("specs", "io", "fit", "batch", "plot", "cli", "analysis", "reproduce")
+WORKFLOW = ("specs", "io", "fit", "batch", "plot", "cli", "analysis", "reproduce", "maps")
 #: known file circles outside issue 10's scope, with the reason (none may be added)
 KNOWN_CIRCLES = {frozenset({"reduced.py", "reduced_cache.py"}): "the persistent cache stores ReducedModel objects"}
 
@@ -71,3 +71,5 @@ def test_workflow_folders_import_one_way():
     assert ("specs", "batch") not in arrows and ("fit", "specs") not in arrows and ("io", "specs") not in arrows
     # reproduce (issue 23) sits just below cli: it may use specs, fit, analysis, io and plot; only cli imports it
     assert {a for a, b in arrows if b == "reproduce"} <= {"cli"}, sorted(arrows)
+    # maps (issue 18): cli > batch > maps > specs > fit > io (maps may import specs, fit, io)
+    assert not {(low, "maps") for low in ("specs", "fit", "io")} & arrows
