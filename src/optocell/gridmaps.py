@@ -165,6 +165,15 @@ class GridProbes:
     adhesive: np.ndarray
     P: sp.csr_matrix
     rotation: np.ndarray
+    P_traction: Optional[sp.csr_matrix] = None  #: like P, off-adhesive points counted as zero
+
+    def traction(self, u: np.ndarray, Y: float) -> np.ndarray:
+        """Map-frame traction Y u (2, n_in[, k]) [kPa]: zero off the adhesive region (pixel means
+        of a supersampled grid count the non-adhesive points as zero)."""
+        P = self.P if self.P_traction is None else self.P_traction
+        v = P @ u
+        v = Y * v.reshape((2, self.n_in) + v.shape[1:])
+        return np.einsum("ab,b...->a...", self.rotation, v)
 
     @property
     def n_in(self) -> int:
@@ -221,8 +230,14 @@ def _probe_matrix(basis, xy: np.ndarray, cells: np.ndarray) -> sp.csr_matrix:
     return sp.coo_matrix((phis, (rows, cols)), shape=(2 * n, basis.N)).tocsr()
 
 
-def grid_probes(ops, grid: Grid, registration: Optional[Registration] = None) -> GridProbes:
+def grid_probes(ops, grid: Grid, registration: Optional[Registration] = None, supersample: int = 1) -> GridProbes:
     """Probe matrix of ``ops``' mesh on ``grid`` placed by ``registration`` (cached by content).
+
+    ``supersample`` = s > 1: each pixel's value is the mean over s × s points spread evenly over
+    the pixel (a pixel average, which a band narrower than a pixel, e.g. the traction of a small
+    l_p at the edge, needs); ``adhesive`` then flags pixels with any adhesive point, and the
+    traction (:meth:`GridProbes.traction`, matrix ``P_traction``) averages Y u over the pixel's
+    points with the non-adhesive ones counted as zero.
 
     Examples
     --------
@@ -234,8 +249,11 @@ def grid_probes(ops, grid: Grid, registration: Optional[Registration] = None) ->
     True
     """
     reg = registration or Registration()
-    key = (ops.mesh.key, _mesh_digest(ops.mesh), grid.key(), reg.offset_um, reg.rotation_deg)
-    return _PROBES.get(key, lambda: _build_probes(ops, grid, reg))
+    ss = int(supersample)
+    if ss < 1:
+        raise InputError(f"supersample: must be a whole number >= 1, got {supersample!r}")
+    key = (ops.mesh.key, _mesh_digest(ops.mesh), grid.key(), reg.offset_um, reg.rotation_deg, ss)
+    return _PROBES.get(key, lambda: _build_probes(ops, grid, reg, ss))
 
 
 def _mesh_digest(mesh) -> str:
@@ -244,18 +262,37 @@ def _mesh_digest(mesh) -> str:
     return mesh_digest(mesh)
 
 
-def _build_probes(ops, grid: Grid, reg: Registration) -> GridProbes:
-    xy = reg.to_pattern(grid.xy())
+def _build_probes(ops, grid: Grid, reg: Registration, ss: int = 1) -> GridProbes:
+    n_px = grid.nx * grid.ny
+    frac = (np.arange(ss) + 0.5) / ss - 0.5  # sub-point offsets in pixels
+    sub = np.array([(a, b) for b in frac for a in frac])  # (ss², 2): (x, y) fractions
+    base = grid.xy()
+    xy = np.hstack([base + np.array([[a * grid.dx], [b * grid.dy]]) for a, b in sub])  # (2, ss² n_px)
+    xy = reg.to_pattern(xy)
     mesh = ops.mesh
     lo, hi = mesh.points.min(axis=0) - 1e-9, mesh.points.max(axis=0) + 1e-9
     box = np.flatnonzero(np.all((xy.T >= lo) & (xy.T <= hi), axis=1))
     cells = _locate(mesh, xy[:, box]) if box.size else np.zeros(0, int)
-    inside = box[cells >= 0]
-    cells = cells[cells >= 0]
-    P = _probe_matrix(ops.basis, xy[:, inside], cells) if inside.size else sp.csr_matrix((0, ops.n_dofs))
-    adh = np.asarray(mesh.adhesive, bool)[cells]
-    log.debug("grid probes: %d of %d points inside the cell", inside.size, grid.nx * grid.ny)
-    return GridProbes(grid, reg, inside, adh, P, reg.rotation)
+    pts, cells = box[cells >= 0], cells[cells >= 0]
+    adh_pt = np.asarray(mesh.adhesive, bool)[cells]
+    pix = pts % n_px
+    inside = np.unique(pix)
+    row = np.searchsorted(inside, pix)
+    Pp = _probe_matrix(ops.basis, xy[:, pts], cells) if pts.size else sp.csr_matrix((0, ops.n_dofs))
+    npt = pts.size
+
+    def averaging(weights):  # (2 n_in, 2 npt): mean over a pixel's points, x rows then y rows
+        A = sp.coo_matrix((np.tile(weights, 2), (np.concatenate([row, row + inside.size]),
+                                                 np.concatenate([np.arange(npt), np.arange(npt) + npt]))),
+                          shape=(2 * inside.size, 2 * npt)).tocsr()
+        return A @ Pp
+
+    w_all = np.full(npt, 1.0 / ss**2)
+    P = averaging(w_all)
+    P_T = averaging(w_all * adh_pt)  # traction: the adhesive points' share of the pixel mean
+    adhesive = np.bincount(row, weights=adh_pt.astype(float), minlength=inside.size) > 0
+    log.debug("grid probes: %d of %d pixels inside the cell (%d points each)", inside.size, n_px, ss**2)
+    return GridProbes(grid, reg, inside, adhesive, P.tocsr(), reg.rotation, P_T.tocsr())
 
 
 def unit_tensor_loads(ops) -> np.ndarray:
