@@ -58,7 +58,7 @@ __all__ = ["Grid", "Registration", "GridProbes", "grid_probes", "unit_tensor_loa
 DEFAULT_RTOL = 1e-10  #: relative full-space residual every Y of the range is solved to
 _N_CANDIDATES = 64
 _MAX_SNAPSHOTS = 24
-_BASIS_VERSION = "1"
+_BASIS_VERSION = "2"
 
 
 @dataclass(frozen=True)
@@ -322,23 +322,43 @@ class YBasis:
     """
 
     def __init__(self, K, M, F: np.ndarray, Y_lo: float, Y_hi: float, rtol: float = DEFAULT_RTOL,
-                 snapshots: Optional[np.ndarray] = None, Ys: Optional[list] = None):
+                 stored: Optional[dict] = None):
         self.K, self.M = K.tocsr(), M.tocsr()
         self.F = np.asarray(F, float).reshape(K.shape[0], -1)
         self.Y_lo, self.Y_hi, self.rtol = float(Y_lo), float(Y_hi), float(rtol)
+        self.Y_ref = math.sqrt(self.Y_lo * self.Y_hi)
         self.Ys: list = []
         self.n_factorizations = 0
         self.V = np.zeros((K.shape[0], 0))
+        self._KV = self._MV = None
         self._Fnorm = np.linalg.norm(self.F, axis=0)
-        if snapshots is not None:
-            self._extend(np.asarray(snapshots), list(Ys or []))
+        self.certified = math.inf  #: max residual over the candidate Y of the range (checked at build)
+        if stored is not None:  # from the disk cache: V and its projections, no sparse products
+            self.V, self.Ys, self.certified = np.asarray(stored["V"]), [float(y) for y in stored["Ys"]], float(stored["certified"])
+            self._diagonalise(np.asarray(stored["Kr"]), np.asarray(stored["Mr"]))
         else:
             self._greedy()
+
+    def stored(self) -> dict:
+        """What the disk cache keeps (V, V^T K V, V^T M V, the snapshot Y, the certified residual)."""
+        return {"V": self.V, "Kr": self.Kr, "Mr": self.Mr, "Ys": np.asarray(self.Ys), "certified": np.float64(self.certified)}
 
     # -- building -------------------------------------------------------------------------
     def _solve(self, Y: float) -> np.ndarray:
         self.n_factorizations += 1
         return factorize((self.K + Y * self.M).tocsc()).solve(self.F)
+
+    @property
+    def KV(self) -> np.ndarray:
+        if self._KV is None or self._KV.shape[1] != self.m:
+            self._KV = self.K @ self.V
+        return self._KV
+
+    @property
+    def MV(self) -> np.ndarray:
+        if self._MV is None or self._MV.shape[1] != self.m:
+            self._MV = self.M @ self.V
+        return self._MV
 
     def _extend(self, U: np.ndarray, Ys: list) -> None:
         W = U.reshape(U.shape[0], -1)
@@ -347,25 +367,20 @@ class YBasis:
             W = W - self.V @ (self.V.T @ W)
         Q, R = np.linalg.qr(W)
         keep = np.abs(np.diag(R)) > 1e-13 * max(np.abs(np.diag(R)).max(), 1e-300)
-        self.V = np.hstack([self.V, Q[:, keep]])
+        new = Q[:, keep]
+        KV, MV = self.KV, self.MV  # of the old columns
+        self.V = np.hstack([self.V, new])
+        self._KV, self._MV = np.hstack([KV, self.K @ new]), np.hstack([MV, self.M @ new])
         self.Ys += [float(y) for y in Ys]
-        self.snapshots = U if not hasattr(self, "snapshots") else np.hstack([self.snapshots, U])
-        self._project()
+        self._diagonalise(self.V.T @ self._KV, self.V.T @ self._MV)
 
-    def _project(self) -> None:
+    def _diagonalise(self, Kr: np.ndarray, Mr: np.ndarray) -> None:
         from scipy.linalg import eigh
 
-        V = self.V
-        new = V[:, self.KV.shape[1]:] if hasattr(self, "KV") else V
-        KV_new, MV_new = self.K @ new, self.M @ new
-        self.KV = KV_new if not hasattr(self, "KV") else np.hstack([self.KV, KV_new])
-        self.MV = MV_new if not hasattr(self, "MV") else np.hstack([self.MV, MV_new])
-        Kr, Mr = V.T @ self.KV, V.T @ self.MV
-        self.Y_ref = math.sqrt(self.Y_lo * self.Y_hi)
-        B = Kr + self.Y_ref * Mr
-        lam, W = eigh(0.5 * (Mr + Mr.T), 0.5 * (B + B.T))
+        self.Kr, self.Mr = 0.5 * (Kr + Kr.T), 0.5 * (Mr + Mr.T)
+        lam, W = eigh(self.Mr, self.Kr + self.Y_ref * self.Mr)
         self.lam, self.W = lam, W
-        self.WtFr = W.T @ (V.T @ self.F)
+        self.WtFr = W.T @ (self.V.T @ self.F)
 
     def add(self, Y: float) -> None:
         """Add the exact solutions at ``Y`` to the basis (one factorization)."""
@@ -379,10 +394,12 @@ class YBasis:
         while len(self.Ys) < _MAX_SNAPSHOTS:
             res = self.residuals(cands)
             worst = int(np.argmax(res))
+            self.certified = float(res[worst])
             if res[worst] <= self.rtol:
                 break
             self.add(float(cands[worst]))
         else:
+            self.certified = float(self.residuals(cands).max())
             log.warning("Y basis: %d snapshots without reaching rtol %.1e", len(self.Ys), self.rtol)
 
     def Y_ref_guess(self) -> float:
@@ -415,7 +432,11 @@ class YBasis:
         return norms.max(axis=1)
 
     def ensure(self, Y: float) -> float:
-        """Residual at Y after adding a snapshot there if it was above ``rtol``."""
+        """A residual bound at Y: inside the range the certified one (every candidate Y of the
+        range was checked when the basis was built); outside, the full-space residual, after
+        adding a snapshot at Y if it was above ``rtol``."""
+        if self.Y_lo * (1 - 1e-12) <= Y <= self.Y_hi * (1 + 1e-12) and self.certified <= self.rtol:
+            return self.certified
         r = self.residual(Y)
         if r > self.rtol:
             self.add(float(Y))
@@ -469,16 +490,12 @@ def y_basis(system, loads: np.ndarray, lp_range_um: tuple, rtol: float = DEFAULT
         def make():
             return YBasis(K, M, F, Y_lo, Y_hi, rtol)
 
-        def encode(b):
-            return {"snapshots": b.snapshots, "Ys": np.asarray(b.Ys)}
-
         def decode(z):
-            U = np.asarray(z["snapshots"])
-            if U.shape[0] != system.n_dofs or not np.all(np.isfinite(U)):
-                raise ValueError("snapshots do not match the system")
-            return YBasis(K, M, F, Y_lo, Y_hi, rtol, snapshots=U, Ys=list(z["Ys"]))
+            if np.asarray(z["V"]).shape[0] != system.n_dofs or not np.all(np.isfinite(z["V"])):
+                raise ValueError("basis does not match the system")
+            return YBasis(K, M, F, Y_lo, Y_hi, rtol, stored=z)
 
-        return load_or_build("ybasis", parts, make, encode=encode, decode=decode,
+        return load_or_build("ybasis", parts, make, encode=YBasis.stored, decode=decode,
                              describe=f"mesh {system.mesh.key}, l_p {lo:g}-{hi:g} um, {F.shape[1]} loads")
 
     return _BASES.get(key, build)

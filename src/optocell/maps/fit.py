@@ -111,6 +111,8 @@ class MapData:
         v = np.asarray(self.values, float)
         if v.ndim == 3:
             v = v[None]
+        if self.grid.dy > 0:
+            raise InputError("maps: the grid runs y up (row 0 on top, dy < 0), got dy > 0")
         if v.ndim != 4 or v.shape[1] != 2 or v.shape[2:] != self.grid.shape:
             raise InputError(f"maps: expected (n_frames, 2, {self.grid.ny}, {self.grid.nx}) values, got {v.shape}")
         region = np.asarray(self.region, bool) & np.all(np.isfinite(v), axis=(0, 1))
@@ -213,10 +215,10 @@ def blur(maps: np.ndarray, width_um: float, pixel_um: float, kernel: str = "gaus
 
 
 def _forward(tx, ty, pixel_um, s: MapFitSettings):
-    from ..tfm import forward_displacement
+    """Substrate displacement of a traction map in the maps' axes (y up, row 0 on top)."""
+    from .modelmaps import forward_y_up
 
-    h = None if s.h_s_um is None or not math.isfinite(float(s.h_s_um)) else float(s.h_s_um)
-    return forward_displacement(tx, ty, pixel_um, s.E_s_kPa, s.nu_s, h)
+    return forward_y_up(tx, ty, pixel_um, s.E_s_kPa, s.nu_s, s.h_s_um)
 
 
 def _crop(data: MapData, margin_um: float):
@@ -275,18 +277,36 @@ def _fit_theta(prob: _Problem) -> tuple:
     return _theta_values(prob, res.x)
 
 
-def _fit_offset(prob: _Problem, reg: gm.Registration, max_iter: int = 6) -> tuple:
-    """Registration offset by cross-correlating measured and model magnitude maps (subpixel,
-    skimage.registration.phase_cross_correlation), re-fitting θ after every move."""
-    from skimage.registration import phase_cross_correlation
+def correlation_shift(reference: np.ndarray, moving: np.ndarray) -> np.ndarray:
+    """(rows, cols) shift that moves ``moving`` onto ``reference``: the peak of their zero-padded
+    cross-correlation (scipy.fft), refined by a parabola through the peak and its neighbours."""
+    import scipy.fft
 
+    shape = tuple(scipy.fft.next_fast_len(2 * n) for n in reference.shape)
+    c = scipy.fft.irfft2(scipy.fft.rfft2(reference, s=shape) * np.conj(scipy.fft.rfft2(moving, s=shape)), s=shape)
+    peak = np.unravel_index(int(np.argmax(c)), c.shape)
+    out = []
+    for ax, n in enumerate(shape):
+        i = peak[ax]
+        idx = [list(peak), list(peak), list(peak)]
+        idx[0][ax], idx[2][ax] = (i - 1) % n, (i + 1) % n
+        a, b, d = (c[tuple(j)] for j in idx)
+        den = a - 2 * b + d
+        frac = 0.5 * (a - d) / den if den < 0 else 0.0
+        out.append(((i + n // 2) % n - n // 2) + frac)
+    return np.array(out)
+
+
+def _fit_offset(prob: _Problem, reg: gm.Registration, max_iter: int = 6) -> tuple:
+    """Registration offset by cross-correlating measured and model magnitude maps (subpixel:
+    :func:`correlation_shift`), re-fitting θ after every move."""
     lp, w = _fit_theta(prob)
     data = np.nanmean(prob.data.values[:, :, prob.rows, prob.cols], axis=0)
     data = np.nan_to_num(np.hypot(data[0], data[1]))
     for _ in range(max_iter):
         beta, _ = prob.solve(prob.design(lp, w))
         m = np.einsum("k,kaij->aij", beta[: prob.k].mean(axis=1), prob.maps(lp, w))
-        shift, *_ = phase_cross_correlation(data, np.hypot(m[0], m[1]), upsample_factor=50, normalization=None)
+        shift = correlation_shift(data, np.hypot(m[0], m[1]))
         dx, dy = shift[1] * prob.grid.dx, shift[0] * prob.grid.dy
         reg = gm.Registration((reg.offset_um[0] + dx, reg.offset_um[1] + dy), reg.rotation_deg)
         prob.set_registration(reg)
@@ -474,19 +494,12 @@ def _lp_profile(prob: _Problem, lp_best: float, w_best: float, rss_best: float, 
 
 
 def contractility_nN(tx, ty, pixel_um: float, mask=None) -> float:
-    """pyTFM's contractility [nN]: Σ T·(c - x)/|c - x| dA, c the |T|-weighted centre of the map
-    (inside ``mask`` if given; pyTFM ``TFM_functions.contractillity``)."""
-    tx, ty = np.nan_to_num(np.asarray(tx, float)), np.nan_to_num(np.asarray(ty, float))
-    m = np.ones(tx.shape, bool) if mask is None else np.asarray(mask, bool)
-    yy, xx = np.mgrid[0:tx.shape[0], 0:tx.shape[1]] * float(pixel_um)
-    mag = np.hypot(tx, ty) * m
-    if mag.sum() <= 0:
-        return 0.0
-    cx, cy = float((mag * xx).sum() / mag.sum()), float((mag * yy).sum() / mag.sum())
-    dx, dy = cx - xx, cy - yy
-    d = np.hypot(dx, dy)
-    d[d == 0] = np.inf
-    return float(np.sum(m * (tx * dx + ty * dy) / d) * float(pixel_um) ** 2)
+    """pyTFM's contractility [nN] of a map in the maps' axes (y up): :func:`optocell.maps.measure.contractility_pytfm`
+    (which takes image axes, so ty is negated)."""
+    from .measure import contractility_pytfm
+
+    m = np.ones(np.shape(tx), bool) if mask is None else np.asarray(mask, bool)
+    return float(contractility_pytfm(np.asarray(tx), -np.asarray(ty), m, pixel_um)[0])
 
 
 def map_strain_energy_pJ(tx, ty, ux, uy, pixel_um: float, mask=None) -> float:

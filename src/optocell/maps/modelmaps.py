@@ -4,7 +4,7 @@
 elsewhere) at the pixel centres of a regular grid covering the cell plus a margin, and maps it
 to the substrate displacement with the finite-thickness forward
 (:func:`optocell.tfm.forward_displacement`). Grids follow the maps' convention (x with the
-column, y with the row; ``origin_um`` the centre of pixel [0, 0]).
+column, y up towards row 0; ``origin_um`` the centre of pixel [0, 0], the top-left one).
 
 :func:`tfm_like` turns model maps into what a TFM pipeline would measure (used by the tests and
 the example): the displacement averaged over a PIV interrogation window (a box of
@@ -21,8 +21,9 @@ from typing import Optional
 import numpy as np
 
 from .. import gridmaps as gm
+from ..errors import InputError
 
-__all__ = ["ModelMaps", "model_maps", "tfm_like"]
+__all__ = ["ModelMaps", "model_maps", "tfm_like", "forward_y_up", "fttc_y_up"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -41,14 +42,32 @@ class ModelMaps:
     @property
     def grid(self) -> gm.Grid:
         ny, nx = self.tx_kPa.shape
-        return gm.Grid(self.origin_um[0], self.pixel_um, nx, self.origin_um[1], self.pixel_um, ny)
+        return gm.Grid(self.origin_um[0], self.pixel_um, nx, self.origin_um[1], -self.pixel_um, ny)
 
 
-def _forward(tx, ty, pixel_um, E_s_kPa, nu_s, h_s_um):
+def _h(h_s_um):
+    return None if h_s_um is None or not math.isfinite(float(h_s_um)) else float(h_s_um)
+
+
+def forward_y_up(tx, ty, pixel_um, E_s_kPa, nu_s, h_s_um):
+    """:func:`optocell.tfm.forward_displacement` of maps in the maps' axes (y up, towards row 0):
+    the kernels take the y component along increasing row, so ty goes in negated and uy comes
+    out negated (the cross term G_xy changes sign under y → -y)."""
     from ..tfm import forward_displacement
 
-    h = None if h_s_um is None or not math.isfinite(float(h_s_um)) else float(h_s_um)
-    return forward_displacement(tx, ty, pixel_um, E_s_kPa, nu_s, h)
+    ux, uy = forward_displacement(tx, -np.asarray(ty), pixel_um, E_s_kPa, nu_s, _h(h_s_um))
+    return ux, -uy
+
+
+def fttc_y_up(ux, uy, pixel_um, E_s_kPa, nu_s, h_s_um, tikhonov: float = 0.0):
+    """:func:`optocell.tfm.fttc_traction` of maps in the maps' axes (y up), see :func:`forward_y_up`."""
+    from ..tfm import fttc_traction
+
+    tx, ty = fttc_traction(ux, -np.asarray(uy), pixel_um, E_s_kPa, nu_s, _h(h_s_um), tikhonov=tikhonov)
+    return tx, -ty
+
+
+_forward = forward_y_up
 
 
 def model_maps(system, u: np.ndarray, pixel_um: float, *, margin_um: float = 20.0, E_s_kPa: float = 4.47,
@@ -73,9 +92,11 @@ def model_maps(system, u: np.ndarray, pixel_um: float, *, margin_um: float = 20.
         lo = np.floor((pts.min(axis=1) - margin_um) / pixel_um) * pixel_um
         hi = np.ceil((pts.max(axis=1) + margin_um) / pixel_um) * pixel_um
         n = np.round((hi - lo) / pixel_um).astype(int) + 1
-        grid = gm.Grid(lo[0], pixel_um, n[0], lo[1], pixel_um, n[1])
+        grid = gm.Grid(lo[0], pixel_um, n[0], hi[1], -pixel_um, n[1])  # row 0 on top, y up
     gp = gm.grid_probes(system.ops, grid, reg, supersample)
     T = gp.to_maps(gp.traction(u, system.Y), adhesive_only=True)
+    if grid.dy > 0:
+        raise InputError("grid: maps run y up (dy < 0: row 0 on top), got dy > 0")
     ux, uy = _forward(T[0], T[1], grid.dx, E_s_kPa, nu_s, h_s_um)
     flat_in = np.zeros(grid.nx * grid.ny, bool)
     flat_in[gp.inside] = True
@@ -91,8 +112,6 @@ def tfm_like(m: ModelMaps, step: int, window_um: float, noise: float, rng, *, E_
     ``step`` × ``m.pixel_um``; returns tx, ty [kPa], ux, uy [µm], pixel_um, origin_um, mask."""
     from scipy import ndimage
 
-    from ..tfm import fttc_traction
-
     win = max(int(round(window_um / m.pixel_um)), 1)
     ux = ndimage.uniform_filter(m.ux_um, win, mode="constant")[::step, ::step]
     uy = ndimage.uniform_filter(m.uy_um, win, mode="constant")[::step, ::step]
@@ -100,7 +119,6 @@ def tfm_like(m: ModelMaps, step: int, window_um: float, noise: float, rng, *, E_
     ux = ux + amp * rng.standard_normal(ux.shape)
     uy = uy + amp * rng.standard_normal(uy.shape)
     p = m.pixel_um * step
-    h = None if h_s_um is None or not math.isfinite(float(h_s_um)) else float(h_s_um)
-    tx, ty = fttc_traction(ux, uy, p, E_s_kPa, nu_s, h, tikhonov=tikhonov)
+    tx, ty = fttc_y_up(ux, uy, p, E_s_kPa, nu_s, h_s_um, tikhonov=tikhonov)
     return {"tx": tx, "ty": ty, "ux": ux, "uy": uy, "pixel_um": p, "origin_um": m.origin_um,
             "mask": m.mask[::step, ::step]}

@@ -560,6 +560,62 @@ OPTIONS = [
            "worker processes (default: all CPUs; 1 = in this process)", ("batch", "sweep"), "engine"),
 ]
 
+# -- maps: fitting (issue 18) -----------------------------------------------------------------
+#: ``optocell map fit`` (cli/map_fit.py) and ``--map-grid`` of static/simulate. The new rows come
+#: first; then the existing rows map fit shares, each with what it means there (a variant).
+MAP_FIT = "map fit"
+OPTIONS += [
+    Option("fit_region", "--fit-region", "fit_region_image", "path", None, None,
+           "map fit: mask of the pixels whose residual counts (default: the cell mask grown by the resolution)",
+           (MAP_FIT,), "command"),
+    Option("compare", "--compare", "compare", "str", "traction", ("traction", "displacement"),
+           "map fit: compare the blurred model traction with the measured traction, or its substrate displacement "
+           "(finite-thickness forward) with the measured displacement", (MAP_FIT,), "command"),
+    Option("map_resolution", "--map-resolution-um", "map_resolution_um", "float", None, "[0, inf)",
+           "map fit: width of the resolution kernel [µm] (Gaussian σ or box side; default: fitted with "
+           "--compare traction, none with displacement)", (MAP_FIT,), "command"),
+    Option("map_kernel", "--map-kernel", "map_kernel", "str", "gaussian", ("gaussian", "box"),
+           "map fit: resolution kernel, gaussian or box (a PIV interrogation window)", (MAP_FIT,), "command"),
+    Option("offset", "--offset", "offset_um", "xy", None, ("fit",),
+           "map fit: pattern centre in the map frame X,Y [µm] or 'fit' (default: fitted for --pattern, none "
+           "for a pattern traced from --mask)", (MAP_FIT,), "command"),
+    Option("rotation", "--rotation", "rotation_deg", "str", None, None,
+           "map fit: pattern rotation [degrees, counter-clockwise] or 'fit' (default 0)", (MAP_FIT,), "command"),
+    Option("lp_range", "--lp-range", "lp_range_um", "xy", (1.0, 30.0), None,
+           "map fit: LO,HI range of l_p trials [µm]", (MAP_FIT,), "command"),
+    Option("dynamic", "--dynamic", "dynamic", "law", None, None,
+           "map fit of a stack: also fit this time-dependent law to the map-fitted stress (see docs/maps.md)",
+           (MAP_FIT,), "command"),
+    Option("map_grid", "--map-grid", "map_grid_um", "float", None, "(0, inf)",
+           "write the model's traction and substrate displacement maps on a grid of this spacing [µm] "
+           "(maps.npz and a pyTFM prefix in --out)", ("static", "simulate"), "command"),
+]
+_MAP_FIT_SHARED = {
+    "pattern": dict(default=None, help="micropattern name, placed by --offset/--rotation (default: the "
+                                       "pattern traced from --mask)"),
+    "area": dict(default=None), "size": {}, "aspect": {}, "inner_radius": {}, "arm_width": {},
+    "hazard_outline": {}, "pattern_file": {}, "mesh_size": {}, "mesh_grading": {},
+    "lp": dict(default=None, help="fix l_p [µm] (default: fitted in --lp-range)"),
+    "motor": dict(type="str", default="isotropic",
+                  help="isotropic, aic:free (fits A), tensor:free (fits the tensor), or a fixed motor spec"),
+    "E_c": {}, "nu_c": {}, "h_c": {},
+    "E_s": dict(default=None, help="substrate Young's modulus as the TFM used it [kPa] (required)"),
+    "nu_s": {}, "h_s": dict(default=None, help="substrate thickness as the TFM used it [µm] (default: half-space)"),
+    "mask": dict(help="cell mask (PNG/TIFF/npy, non-zero = cell) on the map's field of view: the pattern "
+                      "(unless --pattern) and the tension average"),
+    "profile": dict(default=None, help="with --dynamic: the PA stress profile"),
+    "pa_time": dict(help="with --dynamic: PA onset [s] (default 0)"),
+    "frame_interval": dict(help="maps: seconds per frame of a stack [s]"),
+    "map_pixel_size": {}, "bead_pixel_size": {}, "traction_unit": {}, "displacement_unit": {}, "stack_cell": {},
+    "out": dict(help="output folder: map_fit.json, maps.npz, map_fit.png (stacks: sigma_t.csv)"),
+    "overwrite": {}, "json": {}, "no_plot": {},
+}
+OPTIONS = [o if o.name not in _MAP_FIT_SHARED or MAP_FIT in o.commands else dataclasses.replace(
+    o, commands=o.commands + (MAP_FIT,),
+    variants=o.variants + ((variant(MAP_FIT, **_MAP_FIT_SHARED[o.name]),) if _MAP_FIT_SHARED[o.name] else ()))
+    for o in OPTIONS]
+# -- end of maps: fitting
+
 #: command-line switches: not config keys, not run inputs
 CLI_ONLY = ("out", "overwrite", "force", "json", "no_plot", "no_progress", "scheduler", "workers",
             "for_command", "verify")
