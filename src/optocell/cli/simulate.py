@@ -53,7 +53,7 @@ def _run(spec, figures) -> int:
         progress = lambda n, N: bar.update(1)  # noqa: E731
     try:
         tc = simulate(system, protocol, backend=v["backend"], with_force=True,
-                      snapshot_every=v["fields_every"] if v["fields"] else 0, progress=progress)
+                      snapshot_every=v["fields_every"] if v["fields"] or v.get("map_grid") else 0, progress=progress)
     finally:
         if bar is not None:
             bar.close()
@@ -73,6 +73,12 @@ def _run(spec, figures) -> int:
 
         with staged_dir(spec.output.out, "simulate") as tmp:
             write_outputs(tmp, system, tc, summary, v, plots=plots, job=job)
+            if v.get("map_grid"):  # --map-grid (issue 18): the snapshots (every --fields-every step) as maps
+                from ..maps.modelmaps import write_model_maps
+
+                write_model_maps(tmp, system, [snap[1] for snap in tc.snapshots], v["map_grid"],
+                                 substrate=system.model.substrate, times_s=[snap[0] for snap in tc.snapshots],
+                                 record=summary["inputs"])
     if spec.output.json:
         print_json(summary)
     else:

@@ -53,6 +53,11 @@ def run(args) -> int:
 
         with staged_dir(spec.output.out, "static") as tmp:
             write_outputs(tmp, res, d, plots=not spec.output.no_plot)
+            if spec.values().get("map_grid"):  # --map-grid (issue 18): the model as maps
+                from ..maps.modelmaps import write_model_maps
+
+                write_model_maps(tmp, res.system, [res.u], spec.values()["map_grid"],
+                                 substrate=res.system.model.substrate, record=d["inputs"])
     if spec.output.json:
         print_json(d)
     else:

@@ -122,3 +122,41 @@ def tfm_like(m: ModelMaps, step: int, window_um: float, noise: float, rng, *, E_
     tx, ty = fttc_y_up(ux, uy, p, E_s_kPa, nu_s, h_s_um, tikhonov=tikhonov)
     return {"tx": tx, "ty": ty, "ux": ux, "uy": uy, "pixel_um": p, "origin_um": m.origin_um,
             "mask": m.mask[::step, ::step]}
+
+
+def write_model_maps(folder, system, frames: list, spacing_um: float, *, substrate, times_s=None, record=None) -> list:
+    """``--map-grid`` of static/simulate: ``maps.npz`` (all frames) and the pyTFM prefix
+    ``maps_pytfm/`` (``NNtx.npy`` ... in Pa and grid pixels; ``maps_pytfm/00`` for one frame), both
+    read by ``optocell map``; ``maps.json`` records the grid, the substrate of the forward
+    (E_s, ν_s, h_s of the run), the frames and ``record`` (the run's inputs).
+
+    ``frames``: nodal displacement vectors u [µm], one per frame, on one grid covering the cell
+    plus 20 µm.
+    """
+    from pathlib import Path
+
+    from ..io.atomic import write_json
+    from ..io.maps import write_maps
+    from ..tractionmaps import TractionMaps
+
+    folder = Path(folder)
+    E, nu, h = substrate.E_s, substrate.nu_s, substrate.h_s
+    first = model_maps(system, frames[0], spacing_um, E_s_kPa=E, nu_s=nu, h_s_um=h)
+    ms = [first] + [model_maps(system, u, spacing_um, E_s_kPa=E, nu_s=nu, h_s_um=h, grid=first.grid) for u in frames[1:]]
+    stack = lambda name: np.stack([getattr(m, name) for m in ms])  # noqa: E731
+    maps = TractionMaps(stack("tx_kPa"), stack("ty_kPa"), first.pixel_um, ux_um=stack("ux_um"), uy_um=stack("uy_um"),
+                        origin_um=first.origin_um, times_s=times_s, mask=first.mask)
+    written = write_maps(maps, folder / "maps.npz", "npz")
+    pytfm = folder / "maps_pytfm" if len(frames) > 1 else folder / "maps_pytfm" / "00"
+    written += write_maps(maps, pytfm, "pytfm")
+    meta = {"grid_spacing_um": first.pixel_um, "grid_shape": list(first.tx_kPa.shape), "origin_um": list(first.origin_um),
+            "axes": "x along columns, y up (row 0 on top)", "n_frames": len(frames),
+            "times_s": None if times_s is None else [float(t) for t in times_s],
+            "traction": "T = Y u on the adhesive region (pixel means of 3 x 3 points), zero elsewhere [kPa]",
+            "displacement": "substrate surface displacement of T, finite-thickness forward (optocell.tfm) [um]",
+            "substrate": {"E_s_kPa": E, "nu_s": nu, "h_s_um": h},
+            "pytfm_bead_pixel_um": first.pixel_um,  # u, v of the pyTFM files are in grid pixels
+            "files": {"npz": "maps.npz", "pytfm": str(pytfm.relative_to(folder)) + ("/NN" if len(frames) > 1 else "")},
+            "record": record or {}}
+    written.append(write_json(folder / "maps.json", meta))
+    return written

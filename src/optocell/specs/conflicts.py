@@ -31,8 +31,8 @@ def _profile_none(v: dict) -> bool:
 RULES = [
     Rule("radius", ("radius", "area"), lambda v: True,
          "give either --area or --radius, not both (the radius sets the area)"),
-    Rule("fields_every", ("fields_every",), lambda v: not v.get("fields"),
-         "has no effect without --fields (no field snapshots are written)"),
+    Rule("fields_every", ("fields_every",), lambda v: not v.get("fields") and not v.get("map_grid"),
+         "has no effect without --fields or --map-grid (no field snapshots are written)"),
     Rule("workers", ("workers", "scheduler"),
          lambda v: str(v["scheduler"]).strip() == "serial" and int(v["workers"]) != 1,
          "--scheduler serial runs every task in this process; drop --workers, or drop --scheduler for local "
@@ -55,7 +55,7 @@ def given(args) -> dict:
     from . import table as T
 
     out = {}
-    for name in {n for r in RULES for n in r.needs} | {"fields", "scheduler"}:
+    for name in {n for r in RULES for n in r.needs} | {"fields", "scheduler", "map_grid"}:
         v = getattr(args, name, None)
         if v is not None and v is not False and not (T.BY_NAME.get(name) and v == "" and name != "scheduler"):
             out[name] = v

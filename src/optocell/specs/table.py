@@ -622,7 +622,7 @@ OPTIONS += [
            (MAP_FIT,), "command"),
     Option("map_grid", "--map-grid", "map_grid_um", "float", None, "(0, inf)",
            "write the model's traction and substrate displacement maps on a grid of this spacing [µm] "
-           "(maps.npz and a pyTFM prefix in --out)", ("static", "simulate"), "command"),
+           "(maps.npz and a pyTFM prefix in --out)", ("static", "simulate"), "output"),
 ]
 _MAP_FIT_SHARED = {
     "pattern": dict(default=None, help="micropattern name, placed by --offset/--rotation (default: the "
