@@ -110,6 +110,19 @@ def _pattern(a, maps):
     return build_pattern(v)
 
 
+def _native_mask(a, maps):
+    """The mask file at its own resolution (None if it is at the map's): the pattern is traced
+    from it (its holes filled, like the mask on the grid)."""
+    if not a.mask:
+        return None
+    from scipy import ndimage
+
+    from ..maps.masks import read_mask_file
+
+    raw = read_mask_file(a.mask)
+    return None if raw.shape == tuple(maps.shape) else ndimage.binary_fill_holes(raw)
+
+
 def _fit_region(a, maps):
     if not a.fit_region:
         return None
@@ -135,7 +148,8 @@ def run(args) -> int:
 
     prep = prepare(maps, settings, pattern=_pattern(a, maps), cell=Cell(E_c=a.E_c, nu_c=a.nu_c, h_c=a.h_c),
                    mesh_size_um=a.mesh_size, mesh_grading=a.mesh_grading, fit_region=_fit_region(a, maps),
-                   offset_um=a.offset, rotation_deg=0.0 if rotation == "fit" else rotation, motor_spec=a.motor)
+                   offset_um=a.offset, rotation_deg=0.0 if rotation == "fit" else rotation, motor_spec=a.motor,
+                   outline_mask=_native_mask(a, maps))
     result = fit_maps(prep.data, prep.system, prep.settings, prep.registration)
     doc = _document(a, maps, prep, result)
     if a.dynamic is not None and maps.n_frames > 1:

@@ -59,6 +59,11 @@ def map_grid(maps) -> gm.Grid:
 def pattern_from_mask(mask: np.ndarray, maps, name: str = "mask"):
     """The cell mask as a Pattern in the map's frame (adhesive region = outline = the mask).
 
+    ``mask`` is at the map's resolution or at any resolution covering the same field of view
+    (a mask drawn on the bead images): it is traced at its own resolution, so the outline is
+    as sharp as the mask (at the map's 1-2 µm pixels a cell's outline is uncertain by a pixel,
+    which biases σ_back and l_p by several % for a 600 µm² cell; tests/test_map_fit.py).
+
     The pixels' union (shapely, one box per run of a row) is simplified by half a pixel, like
     :func:`optocell.imaging.mask_to_polygons` (which traces with scikit-image; its import costs
     seconds, this takes milliseconds); holes are filled, the largest component is kept.
@@ -68,8 +73,10 @@ def pattern_from_mask(mask: np.ndarray, maps, name: str = "mask"):
     from ..geometry import from_geometry
 
     m = np.asarray(mask, bool)
-    p = maps.pixel_um
-    x0, y0 = maps.origin_um
+    ny, nx = maps.shape
+    p = maps.pixel_um * nx / m.shape[1]  # the mask's own pixel, over the map's field of view
+    x0 = maps.origin_um[0] - 0.5 * maps.pixel_um + 0.5 * p
+    y0 = maps.origin_um[1] + 0.5 * maps.pixel_um - 0.5 * p
     boxes = []
     for i in np.flatnonzero(m.any(axis=1)):
         row = np.concatenate([[0], m[i].astype(np.int8), [0]])
@@ -111,9 +118,10 @@ def _start_offset(maps, mask) -> tuple:
 
 def prepare(maps, settings: MapFitSettings, *, pattern=None, cell=None, mesh_size_um=None, mesh_grading=None,
             fit_region: Optional[np.ndarray] = None, offset_um=None, rotation_deg: float = 0.0,
-            motor_spec: Optional[str] = None) -> Prepared:
+            motor_spec: Optional[str] = None, outline_mask: Optional[np.ndarray] = None) -> Prepared:
     """Everything a fit of ``maps`` needs (module docstring). ``offset_um`` None: fitted for a
-    given pattern; ``pattern`` None: traced from ``maps.mask``."""
+    given pattern; ``pattern`` None: traced from ``outline_mask`` (the mask file at its own
+    resolution, covering the map's field of view), else from ``maps.mask``."""
     from ..params import Cell, Model, Substrate
     from ..system import build_system
     from .model import motor_mode
@@ -123,7 +131,7 @@ def prepare(maps, settings: MapFitSettings, *, pattern=None, cell=None, mesh_siz
         raise InputError("mask: map fit needs a cell mask (or a pattern with `pattern`/`pattern_file`)")
     source = "mask" if pattern is None else pattern.name
     if pattern is None:
-        pattern = pattern_from_mask(mask, maps)
+        pattern = pattern_from_mask(mask if outline_mask is None else outline_mask, maps)
         reg = gm.Registration((0.0, 0.0), 0.0)
     else:
         fitted = offset_um is None or offset_um == "fit"
