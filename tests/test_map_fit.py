@@ -172,3 +172,26 @@ def test_mean_normal_tension_is_the_first_moment_of_the_traction():
     r = summary(fit_maps(data, s, MapFitSettings(resolution_um=0.0, lp_um=3.0, E_s_kPa=E_S, nu_s=NU_S, h_s_um=H_S)))
     assert r["mean_normal_tension_mN_per_m"] == pytest.approx(first_moment, rel=1e-2)
     assert r["sigma_back_kPa"] == pytest.approx(2.0, rel=1e-3)
+
+
+def test_dynamic_fit_of_a_simulated_stack_recovers_the_pa_profile(tmp_path, capsys):
+    """simulate --map-grid (Kelvin-Voigt, double sigmoid) → map fit of the stack --dynamic: the
+    PA parameters of the run come back (maps → σ(t) → the fit machinery of optocell fit)."""
+    sim = tmp_path / "sim"
+    run = ["--pattern", "disc", "--motor", "isotropic", "--area", "600", "--lp", "4", "--sigma-back", "3",
+           "--mesh-size", "1.5", "--model", "kelvin-voigt", "--profile", "double-sigmoid", "--sigma0", "1.8",
+           "--t-act", "79", "--t-rel", "300", "--tau-act", "33", "--tau-rel", "60", "--t-start", "-100",
+           "--t-end", "600", "--dt", "1", "--fields-every", "25", "--map-grid", "2", "--E-s", str(E_S),
+           "--nu-s", str(NU_S), "--h-s", str(H_S), "--no-plots"]
+    assert main(["simulate", *run, "--out", str(sim)]) == 0
+    capsys.readouterr()
+    assert main(["map", "fit", str(sim / "maps.npz"), *BASE, "--pattern", "disc", "--area", "600", "--offset", "0,0",
+                 "--map-resolution-um", "0", "--dynamic", "kelvin-voigt", "--profile", "double-sigmoid",
+                 "--pa-time", "0", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["n_frames"] == 29 and doc["lp_um"] == pytest.approx(4.0, rel=1e-3)
+    dyn = doc["dynamic"]
+    assert dyn["model"] == "kelvin-voigt" and dyn["sigma_back_kPa"] == pytest.approx(3.0, rel=1e-3)
+    for key, true in (("sigma0_kPa", 1.8), ("t_act_s", 79.0), ("t_rel_s", 300.0), ("tau_act_s", 33.0),
+                      ("tau_rel_s", 60.0)):
+        assert dyn[key] == pytest.approx(true, rel=0.03), key
