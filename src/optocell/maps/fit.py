@@ -188,9 +188,19 @@ class _Problem:
         return G
 
     def solve(self, G: np.ndarray):
-        beta, *_ = np.linalg.lstsq(G, self.D, rcond=None)
-        R = self.D - G @ beta
-        return beta, R
+        """(β, residual) of the linear least squares G β = D for every frame (one thin QR)."""
+        Q, Rg = np.linalg.qr(G)
+        QtD = Q.T @ self.D
+        beta = np.linalg.lstsq(Rg, QtD, rcond=None)[0]  # k × k: rank-safe
+        return beta, self.D - G @ beta
+
+    def rss(self, G: np.ndarray) -> float:
+        """Σ residual² of :meth:`solve` without forming the residual: ‖D‖² - ‖Qᵀ D‖²."""
+        Q, _ = np.linalg.qr(G)
+        QtD = Q.T @ self.D
+        if not hasattr(self, "_DD"):
+            self._DD = float(np.sum(self.D**2))
+        return max(self._DD - float(np.sum(QtD**2)), 0.0)
 
 
 def blur(maps: np.ndarray, width_um: float, pixel_um: float, kernel: str = "gaussian") -> np.ndarray:
@@ -252,8 +262,7 @@ def _bounds(s: MapFitSettings) -> tuple:
 
 
 def _rss(prob: _Problem, lp: float, w: float) -> float:
-    _, R = prob.solve(prob.design(lp, w))
-    return float(np.sum(R**2))
+    return prob.rss(prob.design(lp, w))
 
 
 def _fit_theta(prob: _Problem) -> tuple:
@@ -264,7 +273,7 @@ def _fit_theta(prob: _Problem) -> tuple:
     lo, hi = _bounds(s)
     if lo.size == 0:
         return _theta_values(prob, np.zeros(0))
-    axes = [np.linspace(a, b, 12 if i == 0 and "lp_um" in s.free else 7) for i, (a, b) in enumerate(zip(lo, hi))]
+    axes = [np.linspace(a, b, 10 if i == 0 and "lp_um" in s.free else 6) for i, (a, b) in enumerate(zip(lo, hi))]
     grid = np.array(np.meshgrid(*axes, indexing="ij")).reshape(len(axes), -1).T
     scores = [_rss(prob, *_theta_values(prob, x)) for x in grid]
     x0 = grid[int(np.argmin(scores))]
@@ -467,19 +476,20 @@ def _crossings(x: np.ndarray, d: np.ndarray, i0: int) -> tuple:
 
 
 def _lp_profile(prob: _Problem, lp_best: float, w_best: float, rss_best: float, scale: float) -> dict:
-    """Δχ²(l_p) with the resolution width re-optimised, on 16 log-spaced l_p of the range."""
+    """Δχ²(l_p) with the resolution width re-optimised, on 10 log-spaced l_p of the range and 6
+    around the best one."""
     from scipy.optimize import minimize_scalar
 
     s = prob.settings
     lo, hi = s.lp_range_um
-    near = lp_best * np.array([0.6, 0.75, 0.85, 0.93, 1.0, 1.07, 1.15, 1.3, 1.6])
-    lps = np.unique(np.concatenate([np.geomspace(lo, hi, 16), near[(near > lo) & (near < hi)], [lp_best]]))
+    near = lp_best * np.array([0.7, 0.85, 0.93, 1.07, 1.15, 1.4])
+    lps = np.unique(np.concatenate([np.geomspace(lo, hi, 10), near[(near > lo) & (near < hi)], [lp_best]]))
     out = []
     for lp in lps:
         if "resolution_um" in s.free:
             wlo, whi = (math.log(v) for v in s.resolution_range_um)
             r = minimize_scalar(lambda x: _rss(prob, lp, math.exp(x)), bounds=(wlo, whi), method="bounded",
-                                options={"xatol": 1e-3})
+                                options={"xatol": 1e-2})
             out.append(min(float(r.fun), _rss(prob, lp, w_best)))
         else:
             out.append(_rss(prob, lp, w_best))

@@ -87,7 +87,11 @@ def pattern_from_mask(mask: np.ndarray, maps, name: str = "mask"):
     parts = sorted(getattr(geom, "geoms", [geom]), key=lambda g: -g.area)
     if len(parts) > 1:
         log.warning("mask: %d components; the largest (%.4g µm²) is the cell", len(parts), parts[0].area)
-    cell = shapely.Polygon(parts[0].exterior).simplify(0.5 * p, preserve_topology=True)
+    # 3/4 of a mask pixel (the staircase), at least 0.3 map pixel: sharper than the map
+    # resolves, with few vertices (meshing and tagging cost grow with them)
+    tol = max(0.75 * p, 0.3 * maps.pixel_um)
+    cell = shapely.Polygon(parts[0].exterior).simplify(tol, preserve_topology=True)
+    log.info("mask traced: %d vertices, %.4g µm² (mask pixels %.4g µm)", len(cell.exterior.coords) - 1, cell.area, p)
     return from_geometry(cell, cell, name=name, field="mask", default_motor="isotropic")
 
 
