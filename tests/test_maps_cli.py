@@ -35,7 +35,7 @@ def _ring(n=24, pixel=2.0, R=12.0, w=3.0, t0=0.5, E=10.0, nu=0.49, h=None, frame
     r = np.hypot(X, Y)
     mag = -t0 * np.exp(-((r - R) ** 2) / (2 * w * w))
     tx, ty = mag * X / r, mag * Y / r
-    ux, uy = tfm.forward_displacement(tx, ty, pixel, E, nu, h)
+    ux, uy = tfm.forward_displacement(tx, ty, pixel, E, nu, h, y_up=True)
     rep = lambda a: np.repeat(a[None], frames, axis=0)
     return TractionMaps(tx_kPa=rep(tx), ty_kPa=rep(ty), ux_um=rep(ux), uy_um=rep(uy), pixel_um=pixel)
 
@@ -154,6 +154,19 @@ def test_bad_input_is_one_line_exit_1_and_writes_nothing(capsys, tmp_path, case,
     assert "Traceback" not in err and not out.exists()
 
 
+def test_synth_bad_input_writes_nothing(capsys, tmp_path):
+    write_maps(_ring(n=8), tmp_path / "model.npz", "npz")
+    out = tmp_path / "syn.npz"
+    code, text, err = _run(capsys, ["map", "synth", str(tmp_path / "model.npz"), "--out", str(out)])
+    assert code == 1 and err.strip().splitlines() == [
+        "optocell map: error: --E-s (E_s): map synth inverts the noisy displacement by FTTC; give the substrate's "
+        "--E-s [kPa] (and --nu-s, --h-s)"]
+    code, text, err = _run(capsys, ["map", "synth", str(tmp_path / "model.npz"), "--E-s", "5", "--noise", "-1",
+                                    "--out", str(out)])
+    assert code == 1 and "--noise: " in err and len(err.strip().splitlines()) == 1
+    assert not out.exists() and not list(tmp_path.glob("syn*"))
+
+
 @pytest.mark.parametrize("fmt, name", [("npz", "s.npz"), ("csv", "s.csv"), ("mat", "s.mat"), ("tiff", "s.tif"),
                                        ("npy", "s.npy"), ("pytfm", "s01")])
 def test_synth_writes_every_format_and_reads_back_the_same_numbers(capsys, tmp_path, fmt, name):
@@ -184,3 +197,34 @@ def test_synth_writes_every_format_and_reads_back_the_same_numbers(capsys, tmp_p
     code, text, err = _run(capsys, ["map", "info", str(path), "--json", *sizes])
     assert code == 0, err
     assert json.loads(text)["n_frames"] == back.n_frames == 2
+
+
+def _doc_commands(path: Path) -> list:
+    """The ``optocell ...`` lines of the bash blocks of a Markdown file (continuations joined)."""
+    import re
+
+    text = path.read_text(encoding="utf-8")
+    cmds = []
+    for block in re.findall(r"```bash\n(.*?)```", text, flags=re.S):
+        for line in block.replace("\\\n", " ").splitlines():
+            line = line.split("  #")[0].strip()
+            if line.startswith("optocell "):
+                cmds.append(line)
+    return cmds
+
+
+def test_the_commands_of_docs_maps_run_as_written(capsys, tmp_path, monkeypatch):
+    import shlex
+
+    root = Path(__file__).resolve().parents[1]
+    (tmp_path / "examples").symlink_to(root / "examples")
+    monkeypatch.chdir(tmp_path)
+    cmds = _doc_commands(root / "docs" / "maps.md")
+    readme = [c for c in _doc_commands(root / "README.md") if c.startswith("optocell map ") or "maps-energy/" in c]
+    assert len(cmds) >= 6 and readme
+    for cmd in cmds + readme:
+        code, out, err = _run(capsys, shlex.split(cmd)[1:])
+        assert code == 0, (cmd, err)
+    assert (tmp_path / "energy" / "energy.csv").is_file() and (tmp_path / "fit" / "fit.json").is_file()
+    fit = json.loads((tmp_path / "fit" / "fit.json").read_text())
+    assert abs(fit["t_act_s"] - 60) < 6 and abs(fit["t_rel_s"] - 300) < 6  # the stack's PA rise and relaxation

@@ -161,7 +161,9 @@ def run_energy(args) -> int:
                          "(and `nu_s`, `h_s`) to compute it from the traction")
     frames = [{k: _finite(v) for k, v in r.to_dict().items()} for r in rows]
     result = dict(frames[0]) if len(frames) == 1 else {"n_frames": len(frames), "frames": frames}
-    result.update(region=info["region"], energy_from=info["energy_from"])
+    from ..specs.spec import cli_fields
+
+    result.update(region=info["region"], energy_from=cli_fields(info["energy_from"], "map energy"))
     written = []
     if args.out is not None:
         from ..io.atomic import staged_dir, write_csv, write_json
@@ -228,10 +230,10 @@ def synthesise(maps, *, noise: float, tikhonov: float, E_kPa: float, nu: float, 
         if maps.has_displacement:
             u, v = np.nan_to_num(maps.ux_um[i]), np.nan_to_num(maps.uy_um[i])
         else:
-            u, v = tfm.forward_displacement(maps.tx_kPa[i], maps.ty_kPa[i], maps.pixel_um, E_kPa, nu, h_um)
+            u, v = tfm.forward_displacement(maps.tx_kPa[i], maps.ty_kPa[i], maps.pixel_um, E_kPa, nu, h_um, y_up=True)
         s = float(noise * np.hypot(u, v).max())
         u, v = u + s * rng.standard_normal(u.shape), v + s * rng.standard_normal(v.shape)
-        a, b = tfm.fttc_traction(u, v, maps.pixel_um, E_kPa, nu, h_um, tikhonov=tikhonov)
+        a, b = tfm.fttc_traction(u, v, maps.pixel_um, E_kPa, nu, h_um, tikhonov=tikhonov, y_up=True)
         ok = maps.valid[i]
         rms.append(float(np.sqrt(np.mean((a - maps.tx_kPa[i])[ok] ** 2 + (b - maps.ty_kPa[i])[ok] ** 2))))
         tx.append(a), ty.append(b), ux.append(u), uy.append(v), sigmas.append(s)
@@ -258,6 +260,9 @@ def run_synth(args) -> int:
                                   "the largest |u| of the frame", "tikhonov": args.tikhonov, "seed": args.seed,
               "E_s_kPa": args.E_s, "nu_s": args.nu_s, "h_s_um": args.h_s, **info,
               "inputs": _inputs(args, maps, {}), "software": software_versions()}
+    import dataclasses
+
+    synth = dataclasses.replace(synth, record={"synthesis": {k: v for k, v in record.items() if k != "software"}})
     written = write_maps(synth, target, fmt, bead_pixel_um=args.bead_pixel_size)
     side = Path(f"{target}.synth.json") if fmt not in ("npy", "tiff") else Path(f"{target}synth.json")
     written.append(write_json(side, record))
