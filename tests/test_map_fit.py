@@ -195,3 +195,20 @@ def test_dynamic_fit_of_a_simulated_stack_recovers_the_pa_profile(tmp_path, caps
     for key, true in (("sigma0_kPa", 1.8), ("t_act_s", 79.0), ("t_rel_s", 300.0), ("tau_act_s", 33.0),
                       ("tau_rel_s", 60.0)):
         assert dyn[key] == pytest.approx(true, rel=0.03), key
+
+
+@pytest.mark.slow
+def test_rotation_and_offset_of_a_given_pattern_are_fitted():
+    pat = rectangle(400.0)  # 28.3 x 14.1 µm: symmetric under a half turn
+    truth = build_system(pat, Model(lp=3.0), "isotropic", mesh_size_um=1.5)
+    reg = gm.Registration((2.5, -1.5), 30.0)
+    m = model_maps(truth, solve_static(truth, 2.0).u, 1.0, margin_um=8.0, registration=reg, E_s_kPa=E_S, nu_s=NU_S,
+                   h_s_um=H_S)
+    data = MapData(np.stack([m.tx_kPa, m.ty_kPa])[None], m.grid, np.ones(m.tx_kPa.shape, bool), m.mask)
+    settings = MapFitSettings(resolution_um=0.0, lp_um=3.0, fit_offset=True, fit_rotation=True, E_s_kPa=E_S,
+                              nu_s=NU_S, h_s_um=H_S)
+    r = fit_maps(data, truth, settings, gm.Registration((0.0, 0.0), 0.0))
+    angle = (r.registration.rotation_deg - 30.0 + 90.0) % 180.0 - 90.0
+    assert abs(angle) < 1.0, r.registration
+    assert np.hypot(*np.subtract(r.registration.offset_um, reg.offset_um)) < 0.3
+    assert summary(r)["sigma_back_kPa"] == pytest.approx(2.0, rel=0.02)

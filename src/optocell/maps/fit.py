@@ -575,6 +575,24 @@ def _statistics(prob: _Problem, G, beta, R, kappa, n_params) -> dict:
 # -- the fit -------------------------------------------------------------------------------------
 
 
+def _lp_resolution(prob: _Problem, lp: float, w: float, rss: float, scale: float, errors: dict) -> tuple:
+    """(profile with ``lp_unresolved``, warnings) when l_p is fitted (module docstring)."""
+    s = prob.settings
+    if "lp_um" not in s.free:
+        return {}, []
+    profile = _lp_profile(prob, lp, w, rss, scale)
+    unresolved = profile["at_lower_bound"] or profile["at_upper_bound"] or errors["lp_um"] > 0.5 * lp
+    profile["lp_unresolved"] = bool(unresolved)
+    if not unresolved:
+        return profile, []
+    msg = (f"the map does not resolve l_p: 95 % interval {profile['lp_ci95_um'][0]:.3g}-"
+           f"{profile['lp_ci95_um'][1]:.3g} µm reaches the `lp_range` {s.lp_range_um[0]:g}-"
+           f"{s.lp_range_um[1]:g} µm (or its error exceeds half its value): l_p = {lp:.3g} µm is a bound, "
+           f"not a measurement (l_p below the resolution w = {w:.3g} µm?)")
+    log.warning(msg)
+    return profile, [msg]
+
+
 def fit_maps(data: MapData, system, settings: MapFitSettings = MapFitSettings(),
              registration: Optional[gm.Registration] = None) -> MapFitResult:
     """Fit the layer model of ``system`` (its pattern, cell and mesh) to the maps ``data``.
@@ -592,7 +610,9 @@ def fit_maps(data: MapData, system, settings: MapFitSettings = MapFitSettings(),
     mode = motor_mode(s.motor)
     reg = registration or gm.Registration()
     prob = _Problem(data, lambda grid, r: MapModel(system, grid, r, mode, s.lp_range_um), reg, s)
-    if s.fit_rotation:
+    if s.fit_rotation:  # offset (at the start angle), the angle at that offset, then the offset again
+        if s.fit_offset:
+            reg, lp, w = _fit_offset(prob, reg)
         reg = _fit_rotation(prob, reg)
     if s.fit_offset:
         reg, lp, w = _fit_offset(prob, reg)
@@ -613,18 +633,7 @@ def fit_maps(data: MapData, system, settings: MapFitSettings = MapFitSettings(),
         corr = np.nan_to_num(C / np.outer(err, err))
     params = dict(zip(names, vals.tolist()))
     errors = dict(zip(names, err.tolist()))
-    warnings, profile = [], {}
-    if "lp_um" in s.free:
-        profile = _lp_profile(prob, lp, w, float(np.sum(R**2)), s2 * kappa)
-        unresolved = profile["at_lower_bound"] or profile["at_upper_bound"] or errors["lp_um"] > 0.5 * lp
-        profile["lp_unresolved"] = bool(unresolved)
-        if unresolved:
-            msg = (f"the map does not resolve l_p: 95 % interval {profile['lp_ci95_um'][0]:.3g}-"
-                   f"{profile['lp_ci95_um'][1]:.3g} µm reaches the `lp_range` {s.lp_range_um[0]:g}-"
-                   f"{s.lp_range_um[1]:g} µm (or its error exceeds half its value): l_p = {lp:.3g} µm is a bound, "
-                   f"not a measurement (l_p below the resolution w = {w:.3g} µm?)")
-            log.warning(msg)
-            warnings.append(msg)
+    profile, warnings = _lp_resolution(prob, lp, w, float(np.sum(R**2)), s2 * kappa, errors)
     stats = _statistics(prob, G, beta, R, kappa, cov.shape[0])
     crop_model = np.einsum("kf,kaij->faij", beta[: prob.k], prob.maps(lp, w))
     if prob.n_drift:
