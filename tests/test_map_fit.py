@@ -85,6 +85,7 @@ def test_map_fit_cli_writes_the_json_keys_the_files_and_the_record(tmp_path, cap
     (["--E-s", "10", "--lp-range", "5,2"], "--lp-range (lp_range): needs 0 < LO < HI µm"),
     (["--E-s", "10", "--compare", "pixels"], "--compare: must be one of traction, displacement"),
     (["--E-s", "10", "--map-kernel", "sinc"], "--map-kernel (map_kernel): must be one of gaussian, box"),
+    (["--E-s", "10", "--offset", "1,2"], "--offset: --offset X,Y and --rotation place a given --pattern"),
 ])
 def test_map_fit_bad_input_is_one_line_exit_1_and_nothing_written(tmp_path, capsys, extra, message):
     maps, mask = _synthetic(tmp_path)

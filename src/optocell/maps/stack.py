@@ -135,8 +135,12 @@ def prepare(maps, settings: MapFitSettings, *, pattern=None, cell=None, mesh_siz
         raise InputError("mask: map fit needs a cell mask (or a pattern with `pattern`/`pattern_file`)")
     source = "mask" if pattern is None else pattern.name
     if pattern is None:
+        if (offset_um is not None and offset_um != "fit") or (rotation_deg not in (0, 0.0, None) or settings.fit_rotation):
+            raise InputError("offset: `offset` X,Y and `rotation` place a given `pattern`; the pattern traced from the "
+                             "mask is already in the map's frame (`offset` fit refines its position)")
         pattern = pattern_from_mask(mask if outline_mask is None else outline_mask, maps)
         reg = gm.Registration((0.0, 0.0), 0.0)
+        settings = _with(settings, fit_offset=offset_um == "fit" or settings.fit_offset)
     else:
         fitted = offset_um is None or offset_um == "fit"
         start = _start_offset(maps, mask) if fitted else offset_um
