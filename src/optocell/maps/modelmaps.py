@@ -50,21 +50,19 @@ def _h(h_s_um):
 
 
 def forward_y_up(tx, ty, pixel_um, E_s_kPa, nu_s, h_s_um):
-    """:func:`optocell.tfm.forward_displacement` of maps in the maps' axes (y up, towards row 0):
-    the kernels take the y component along increasing row, so ty goes in negated and uy comes
-    out negated (the cross term G_xy changes sign under y → -y)."""
+    """:func:`optocell.tfm.forward_displacement` of maps in the maps' axes (y up, towards row 0;
+    ``y_up=True``: the y components are negated on the way in and out, since the kernel's
+    cross term G_xy changes sign under y → -y); ``h_s_um`` None or inf: a half-space."""
     from ..tfm import forward_displacement
 
-    ux, uy = forward_displacement(tx, -np.asarray(ty), pixel_um, E_s_kPa, nu_s, _h(h_s_um))
-    return ux, -uy
+    return forward_displacement(tx, ty, pixel_um, E_s_kPa, nu_s, _h(h_s_um), y_up=True)
 
 
 def fttc_y_up(ux, uy, pixel_um, E_s_kPa, nu_s, h_s_um, tikhonov: float = 0.0):
     """:func:`optocell.tfm.fttc_traction` of maps in the maps' axes (y up), see :func:`forward_y_up`."""
     from ..tfm import fttc_traction
 
-    tx, ty = fttc_traction(ux, -np.asarray(uy), pixel_um, E_s_kPa, nu_s, _h(h_s_um), tikhonov=tikhonov)
-    return tx, -ty
+    return fttc_traction(ux, uy, pixel_um, E_s_kPa, nu_s, _h(h_s_um), tikhonov=tikhonov, y_up=True)
 
 
 _forward = forward_y_up
