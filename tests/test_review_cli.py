@@ -113,9 +113,9 @@ BAD = [  # (argv, the one stderr line); each run with --out OUT where the comman
 ]
 CACHE_BAD = [
     (["cache", "info", "--kind", "meshes"], "optocell cache: error: --kind: must be one or more of mesh, ops, adhq, "
-     "reduced, legacy (the flag repeated or comma-separated), got ['meshes']"),
+     "reduced, ybasis, legacy (the flag repeated or comma-separated), got ['meshes']"),
     (["cache", "clear", "--kind", "mesh,bogus"], "optocell cache: error: --kind: must be one or more of mesh, ops, "
-     "adhq, reduced, legacy (the flag repeated or comma-separated), got ['mesh,bogus']"),
+     "adhq, reduced, ybasis, legacy (the flag repeated or comma-separated), got ['mesh,bogus']"),
 ]
 
 

@@ -43,7 +43,7 @@ def fit_dynamic(result, prep, maps, law: str, profile: str, pa_time_s=None) -> d
     from ..system import build_system
 
     if maps.times_s is None:
-        raise InputError("frame_interval: --dynamic needs the frame times (a stack with times, or `frame_interval`)")
+        raise InputError("frame_interval: `dynamic` needs the frame times (a stack with times, or `frame_interval`)")
     lp = float(result.params.get("lp_um", prep.settings.lp_um))
     lp_err = result.errors.get("lp_um")
     sys0 = prep.system

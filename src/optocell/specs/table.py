@@ -337,7 +337,7 @@ ANALYZE = (DECAY, ENERGY, ACTIN, ADHESION, IMAGES, SAMPLES)
 MAP_INFO, MAP_ENERGY, MAP_SYNTH = "map info", "map energy", "map synth"
 MAP_READ = (MAP_INFO, MAP_ENERGY, MAP_SYNTH)
 #: the entry kinds of the disk cache (optocell.cache.load_or_build callers; legacy: files of optocell 0.1)
-CACHE_KINDS = ("mesh", "ops", "adhq", "reduced", "legacy")
+CACHE_KINDS = ("mesh", "ops", "adhq", "reduced", "ybasis", "legacy")
 
 OPTIONS = [
     # geometry
