@@ -134,6 +134,8 @@ def _fit_region(a, maps):
 
 
 def run(args) -> int:
+    from .figures import figure_process
+
     a = options.checked(args)
     out = Path(a.out) if a.out is not None else None
     if out is not None and out.exists() and not out.is_dir():
@@ -141,6 +143,11 @@ def run(args) -> int:
     if a.dynamic is not None and a.profile is None:
         raise InputError("profile: --dynamic needs the PA stress `profile`")
     settings, rotation = _settings(a)
+    with figure_process(out is not None and not a.no_plot) as figures:  # matplotlib loads while we fit
+        return _run(a, out, settings, rotation, figures)
+
+
+def _run(a, out, settings, rotation, figures) -> int:
     maps = _read(a)
     from ..maps.fit import fit_maps
     from ..maps.stack import prepare
@@ -152,11 +159,12 @@ def run(args) -> int:
                    outline_mask=_native_mask(a, maps))
     result = fit_maps(prep.data, prep.system, prep.settings, prep.registration)
     doc = _document(a, maps, prep, result)
+    job = None if out is None or a.no_plot else _figure_job(figures, maps, prep, result, doc)
     if a.dynamic is not None and maps.n_frames > 1:
         from ..maps.dynamic import fit_dynamic
 
         doc["dynamic"] = fit_dynamic(result, prep, maps, a.dynamic, a.profile, a.pa_time)
-    written = _write(a, out, maps, prep, result, doc) if out is not None else []
+    written = _write(a, out, maps, prep, result, doc, job) if out is not None else []
     if written:
         doc["out"] = [str(w) for w in written]
     if a.json:
@@ -201,13 +209,13 @@ def _document(a, maps, prep, result) -> dict:
     return doc
 
 
-def _write(a, out, maps, prep, result, doc) -> list:
+def _write(a, out, maps, prep, result, doc, job=None) -> list:
     import numpy as np
 
     from ..io.atomic import staged_dir, write_bytes, write_csv, write_json
     from ..maps.stack import sigma_table
 
-    png = None if a.no_plot else _figure(maps, prep, result, doc)
+    png = None if job is None else job.result()["map_fit.png"]
     with staged_dir(out, "map fit", overwrite=a.overwrite) as tmp:
         written = [write_json(tmp / "map_fit.json", doc)]
         arrays = {"measured": prep.data.values, "model": result.model_values, "residual": result.residual,
@@ -217,7 +225,7 @@ def _write(a, out, maps, prep, result, doc) -> list:
         if maps.mask is not None:
             arrays["mask"] = maps.mask
         npz = tmp / "maps.npz"
-        np.savez_compressed(npz, **arrays)
+        np.savez(npz, **arrays)  # uncompressed: a 60-frame stack is written in ~0.1 s, not ~5 s
         written.append(npz)
         if maps.n_frames > 1:
             written.append(write_csv(tmp / "sigma_t.csv", sigma_table(result, maps)))
@@ -226,17 +234,14 @@ def _write(a, out, maps, prep, result, doc) -> list:
     return [out / Path(w).name for w in written]
 
 
-def _figure(maps, prep, result, doc) -> bytes:
-    from ..plot.common import png_bytes
-    from ..plot.maps import map_fit_figure
-
+def _figure_job(figures, maps, prep, result, doc):
+    """map_fit.png of frame 0, drawn by the figure process (``.result()`` → {name: PNG bytes})."""
     unit = "kPa" if prep.settings.compare == "traction" else "µm"
     info = (f"σ_back = {doc['sigma_back_kPa']:.3g} ± {doc['sigma_back_kPa_err']:.2g} kPa, l_p = {doc['lp_um']:.3g} ± "
             f"{doc['lp_um_err']:.2g} µm{' (unresolved)' if doc['lp_unresolved'] else ''}, R² = {doc['r_squared']:.3f}")
-    axes = map_fit_figure(prep.data.values[0], result.model_values[0], result.residual[0], maps.pixel_um,
-                          maps.origin_um, maps.mask, region=prep.data.region, unit=unit,
-                          title=f"map fit ({prep.settings.compare}, frame {int(maps.frames[0])})", info=info)
-    return png_bytes(axes)
+    return figures.submit("optocell.plot.maps:map_fit_pngs", prep.data.values[0], result.model_values[0],
+                          result.residual[0], maps.pixel_um, maps.origin_um, maps.mask, region=prep.data.region,
+                          unit=unit, title=f"map fit ({prep.settings.compare}, frame {int(maps.frames[0])})", info=info)
 
 
 def _print(doc, out, written) -> None:

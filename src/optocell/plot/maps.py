@@ -7,7 +7,7 @@ import numpy as np
 
 from .common import axes_or_new, new_figure
 
-__all__ = ["map_panel", "edge_profile", "map_fit_figure", "edge_distance_um"]
+__all__ = ["map_panel", "edge_profile", "map_fit_figure", "map_fit_pngs", "edge_distance_um"]
 
 
 def _extent(origin_um, pixel_um, shape):
@@ -105,3 +105,10 @@ def map_fit_figure(measured, model, residual, pixel_um: float, origin_um, mask, 
                      title=f"|{what[0].upper()}| against the distance to the edge")
     fig.suptitle(title + (f"\n{info}" if info else ""), fontsize=10)
     return axes
+
+
+def map_fit_pngs(*args, **kwargs) -> dict:
+    """``{"map_fit.png": bytes}`` of :func:`map_fit_figure` (for the figure process)."""
+    from .common import png_bytes
+
+    return {"map_fit.png": png_bytes(map_fit_figure(*args, **kwargs), dpi=110)}
