@@ -89,10 +89,31 @@ def edge_profile(measured, model, mask, pixel_um: float, *, ax=None, region=None
     return ax
 
 
+def _crop(measured, model, residual, mask, region, origin_um, pixel_um, margin: float = 0.25):
+    """The maps cut to the cell and fit region plus a quarter of their size (the figure shows the
+    cell, not the whole field of view)."""
+    keep = np.zeros(measured.shape[1:], bool)
+    for m in (mask, region):
+        if m is not None:
+            keep |= np.asarray(m, bool)
+    if not keep.any():
+        return measured, model, residual, mask, region, origin_um
+    rr, cc = np.nonzero(keep)
+    ny, nx = keep.shape
+    pr, pc = int(margin * (np.ptp(rr) + 1)) + 2, int(margin * (np.ptp(cc) + 1)) + 2
+    r0, r1 = max(rr.min() - pr, 0), min(rr.max() + pr + 1, ny)
+    c0, c1 = max(cc.min() - pc, 0), min(cc.max() + pc + 1, nx)
+    cut = lambda a: None if a is None else np.asarray(a)[..., r0:r1, c0:c1]  # noqa: E731
+    origin = (origin_um[0] + c0 * pixel_um, origin_um[1] - r0 * pixel_um)
+    return cut(measured), cut(model), cut(residual), cut(mask), cut(region), origin
+
+
 def map_fit_figure(measured, model, residual, pixel_um: float, origin_um, mask, *, region=None, unit: str = "kPa",
                    title: str = "", info: str = ""):
     """The ``map_fit.png`` figure: measured | model | residual |T| (arrows, outline, colour bars,
     scale bar) and the edge profile. ``measured``, ``model``, ``residual``: (2, ny, nx)."""
+    measured, model, residual, mask, region, origin_um = _crop(measured, model, residual, mask, region, origin_um,
+                                                              pixel_um)
     fig, axes = new_figure(1, 4, figsize=(19.0, 4.4), layout="constrained")
     vmax = float(np.nanmax(np.hypot(*measured)))
     what = "traction" if unit == "kPa" else "displacement"
