@@ -23,12 +23,13 @@ small pencil once: with B = K_r + Y_ref M_r and M_r W = B W Λ (Wᵀ B W = I),
 
     U(Y) = V W diag(1 / (1 + (Y - Y_ref) λ_i)) Wᵀ Vᵀ F,
 
-a closed form for every Y. Each evaluation can check its own residual in the full space
-(:meth:`YBasis.residual`, O(n m)); a Y that fails is added to the basis (one more
-factorization, logged), so a trial is never silently inexact. Building the basis costs one
-factorization per snapshot Y (typically 4-6); trials cost none. The basis is kept in the
-in-process cache and on disk (kind ``ybasis``), keyed by the mesh content, the Lamé
-coefficients, the loads and the Y range.
+a closed form for every Y. The residual of every candidate Y is ≤ ``rtol`` when the basis is
+built (``YBasis.certified``); a trial Y outside the range is checked in the full space
+(:meth:`YBasis.residual`, O(n m)) and, if it fails, added to the basis (one more factorization,
+logged), so a trial is never silently inexact. Building the basis costs one factorization per
+snapshot Y (5-21 for l_p from 1 to 30 µm, three loads); trials cost none. The basis is kept in
+the in-process cache and on disk (kind ``ybasis``: V, VᵀKV, VᵀM V), keyed by the mesh content,
+the Lamé coefficients, the loads and the Y range.
 
 Loads: a constant orientation tensor N enters linearly, f(N) = Nxx f_xx + Nyy f_yy + Nxy f_xy
 with the unit loads f_ab = ∫ ε_ab-parts of ε(v) (:func:`unit_tensor_loads`), so a free
