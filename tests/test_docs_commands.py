@@ -91,6 +91,8 @@ def test_every_documented_command_runs(tmp_path):
     for f in DATA.iterdir():
         if f.is_file() and f.suffix != ".py":
             shutil.copy(f, tmp_path / f.name)
+    # commands written from the clone's root (``examples/data/pytfm_example/01``) find them too
+    shutil.copytree(DATA, tmp_path / "examples" / "data", ignore=shutil.ignore_patterns("*.py", "__pycache__"))
     env = {**os.environ, "OPTOCELL_CACHE_DIR": str(tmp_path / ".cache"), "MPLBACKEND": "Agg",
            "PYTHONPATH": str(ROOT / "src") + os.pathsep + os.environ.get("PYTHONPATH", "")}
     import time

@@ -162,17 +162,25 @@ def test_a_new_law_is_one_class(disc, monkeypatch):
         np.testing.assert_allclose(new.strain_energy_pJ, ref, rtol=1e-8)
 
 
-def test_a_law_keeps_its_checked_modes_when_the_basis_grows():
+def test_a_law_keeps_its_checked_modes_when_the_basis_grows(monkeypatch):
     """KV checked with m0 modes gives the same numbers after Maxwell grew the shared basis."""
     from optocell.reduced_cache import reduced_model
+    from optocell.system import System
 
-    s = build_system(patterns.disc(1000.0), Model(lp=3.9), "y", 2.0)
+    # a fresh System (empty in-process caches) and no disk cache: a basis grown by an earlier
+    # test of this process (same content, same SYSTEMS entry) or stored on disk must not be
+    # reused, or Maxwell has nothing left to grow (the order-dependent 'assert 40 > 40')
+    monkeypatch.setenv("OPTOCELL_CACHE_DIR", "off")
+    shared = build_system(patterns.disc(1000.0), Model(lp=3.9), "y", 2.0)
+    s = System(shared.pattern, shared.model, shared.ops)
     prof = act.DoubleSigmoid(1.8, 79.0, 416.0, 33.0, 60.0)
     kv = Protocol(SB, prof, "kelvin-voigt", -50.0, 600.0, 1.0)
     first = simulate(s, kv)
     rm = reduced_model(s, False)
     m0 = rm.m
-    simulate(s, Protocol(SB, prof, "maxwell", -50.0, 600.0, 1.0), with_force=False)
+    # a long fluid run: its check window grows with the run, so it needs clearly more modes than KV
+    # (32 -> 72 here; a run as short as KV's asked for 40, and KV itself took 40 in some xdist orders)
+    simulate(s, Protocol(SB, prof, "maxwell", -50.0, 4000.0, 1.0), with_force=False)
     assert rm.m > m0  # the fluid needed more modes
     again = simulate(s, kv, snapshot_every=100)
     np.testing.assert_array_equal(again.strain_energy_pJ, first.strain_energy_pJ)

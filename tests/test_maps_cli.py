@@ -225,6 +225,6 @@ def test_the_commands_of_docs_maps_run_as_written(capsys, tmp_path, monkeypatch)
     for cmd in cmds + readme:
         code, out, err = _run(capsys, shlex.split(cmd)[1:])
         assert code == 0, (cmd, err)
-    assert (tmp_path / "energy" / "energy.csv").is_file() and (tmp_path / "fit" / "fit.json").is_file()
-    fit = json.loads((tmp_path / "fit" / "fit.json").read_text())
+    assert (tmp_path / "energy" / "energy.csv").is_file() and (tmp_path / "energy-fit" / "fit.json").is_file()
+    fit = json.loads((tmp_path / "energy-fit" / "fit.json").read_text())
     assert abs(fit["t_act_s"] - 60) < 6 and abs(fit["t_rel_s"] - 300) < 6  # the stack's PA rise and relaxation

@@ -131,3 +131,23 @@ def test_unreadable_pattern_file_is_an_input_error(tmp_path, monkeypatch):
     monkeypatch.setattr(inputfiles.os, "access", lambda *a, **k: False)  # as chmod 000 for a non-root user
     with pytest.raises(InputError, match=r"cannot read .* \(permission denied\)"):
         read_pattern_file(f)
+
+
+def test_far_off_field_files_are_in_the_pattern_files_coordinates(tmp_path):
+    """fields.xdmf and radial.csv of a pattern meshed at the origin carry its recorded offset back."""
+    import csv
+
+    import meshio
+    import numpy as np
+
+    c = 1e7
+    f = _file(tmp_path / "b.geojson", [[_square(c, 15.0)]])
+    out = tmp_path / "far"
+    assert main(["static", "--pattern-file", str(f), "--mesh-size", "3", "--no-plots", "--out", str(out)]) == 0
+    with meshio.xdmf.TimeSeriesReader(str(out / "fields.xdmf")) as r:
+        points, _ = r.read_points_cells()
+    lo, hi = points[:, :2].min(axis=0), points[:, :2].max(axis=0)
+    np.testing.assert_allclose(lo, [c - 15.0, c - 15.0], rtol=0, atol=1e-6)
+    np.testing.assert_allclose(hi, [c + 15.0, c + 15.0], rtol=0, atol=1e-6)
+    rows = list(csv.DictReader(open(out / "radial.csv")))
+    assert float(rows[0]["x_um"]) == pytest.approx(c, abs=1e-6) and float(rows[0]["y_um"]) == pytest.approx(c, abs=1e-6)

@@ -60,8 +60,18 @@ def test_blas_loaded_inside_the_block_runs_on_one_thread():
     assert d["inside"] == [1] and d["again"] == [1] and d["n"] >= 1
 
 
+def test_a_library_import_leaves_scipys_docstrings_alone():
+    d = _py("import json\n"
+            "import optocell.linalg\n"
+            "import scipy.special, scipy._lib._array_api as api\n"
+            "print(json.dumps({'doc': api.FunctionDoc.__name__}))")
+    assert d == {"doc": "FunctionDoc"}
+
+
 def test_scipy_docstrings_keep_their_capability_note():
     d = _py("import json\n"
+            "import optocell.scipy_import as si\n"
+            "si.LIGHT_DOCS = True  # as optocell.cli.main sets it for a command line\n"
             "import optocell.linalg\n"
             "import scipy.special, scipy._lib._array_api as api\n"
             "doc = scipy.special.logsumexp.__doc__\n"

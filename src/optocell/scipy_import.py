@@ -19,7 +19,9 @@ function, ``scipy/_lib/_array_api.py``): ~30 % of ``import scipy.optimize, scipy
 replaces the parser that decorator uses by :class:`_AppendNote`, which appends the same
 "Array API Standard Support" note to the docstring as text: the capabilities scipy records are
 the same, only the note's place in ``help()`` differs (end of the docstring instead of its
-Notes section). If scipy's layout differs from this, nothing is replaced.
+Notes section). If scipy's layout differs from this, nothing is replaced. Only the command line
+does this (:data:`LIGHT_DOCS`, set by ``optocell.cli.main``): a program that imports optocell as a
+library keeps scipy's own docstring rendering.
 
 Core modules that import scipy at module level call :func:`prime_scipy` first.
 """
@@ -27,6 +29,9 @@ Core modules that import scipy at module level call :func:`prime_scipy` first.
 from __future__ import annotations
 
 import sys
+
+#: replace scipy's docstring rewriting (set by the command line only; a library import keeps scipy as it is)
+LIGHT_DOCS = False
 
 #: numpy's lazily imported tool modules (not array-API functions) that scipy's clone would load
 NUMPY_TOOLS = ("f2py", "testing", "ctypeslib", "matlib")
@@ -53,7 +58,8 @@ def prime_scipy() -> None:
         numpy.__dir__ = original
         if names is not None:
             numpy.__all__ = names
-    _light_capability_notes(api)
+    if LIGHT_DOCS:
+        _light_capability_notes(api)
 
 
 class _AppendNote:
@@ -80,4 +86,4 @@ def _light_capability_notes(api) -> None:
         api.FunctionDoc = _AppendNote
 
 
-__all__ = ["NUMPY_TOOLS", "prime_scipy"]
+__all__ = ["LIGHT_DOCS", "NUMPY_TOOLS", "prime_scipy"]

@@ -110,6 +110,10 @@ def main(argv=None) -> int:
 
     real = argv is None
     argv = sys.argv[1:] if real else list(argv)
+    if real:  # a command line (not a library import) may skip scipy's docstring rewriting (start-up time)
+        from .. import scipy_import
+
+        scipy_import.LIGHT_DOCS = True
     from ..io.provenance import set_command_line
 
     set_command_line(argv)  # every result file records the command line that wrote it

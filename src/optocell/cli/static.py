@@ -90,4 +90,6 @@ def write_outputs(out: Path, res, d: dict, plots: bool = True) -> None:
 
     # u along the +x ray from the centre (the origin for discs, the centroid otherwise)
     r, u, c = ray_samples(res, 0.0, 200)
+    pat = res.system.pattern  # a far-off pattern was meshed at the origin: x, y in its own coordinates
+    c = (c[0] + float(pat.param("offset_x_um", 0.0)), c[1] + float(pat.param("offset_y_um", 0.0)))
     write_csv(out / "radial.csv", {"r_um": r, "x_um": c[0] + r, "y_um": np.full_like(r, c[1]), "ux_um": u[0], "uy_um": u[1]})

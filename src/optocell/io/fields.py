@@ -30,6 +30,19 @@ def _cells(mesh):
     return [("triangle", mesh.triangles)]
 
 
+def world_points(system) -> np.ndarray:
+    """The mesh vertices (N, 2) in the pattern file's own coordinates [µm].
+
+    A pattern farther than ``geometry.FAR_UM`` from the origin is meshed at the origin and its
+    offset recorded (``offset_x_um``/``offset_y_um``, issue 20 item 6); the field files add it
+    back so they overlay the user's own coordinates.
+    """
+    p = system.pattern
+    off = np.array([float(p.param("offset_x_um", 0.0)), float(p.param("offset_y_um", 0.0))])
+    pts = np.asarray(system.mesh.points, dtype=float)
+    return pts if not off.any() else pts + off
+
+
 def _stress_components(S: np.ndarray) -> np.ndarray:
     return np.stack([S[:, 0, 0], S[:, 1, 1], S[:, 0, 1]], axis=1)
 
@@ -39,13 +52,14 @@ def write_static(path, result) -> Path:
     import meshio
 
     mesh = result.system.mesh
+    points = world_points(result.system)
     U = result.displacement_vertices()
     T = result.traction_vertices_kPa()
     S = result.stress_elements_nN_per_um()
     # meshio's plain XDMF writer needs h5py; its time-series writer can inline XML data
     with atomic_path(path) as tmp:
         with meshio.xdmf.TimeSeriesWriter(str(tmp), data_format="XML") as w:
-            w.write_points_cells(mesh.points, _cells(mesh))
+            w.write_points_cells(points, _cells(mesh))
             w.write_data(
                 0.0,
                 point_data={"displacement_um": U, "traction_kPa": T},
@@ -157,10 +171,11 @@ def write_time_series(path, system, snapshots, law_maxwell: bool = False, progre
     h5 = path.with_suffix(".h5")
     op = field_operator(system)
     mesh = system.mesh
+    points = world_points(system)
     n = len(snapshots)
     with atomic_path(path) as tmp_x, atomic_path(h5) as tmp_h:
         with _HDF5SeriesWriter(tmp_x, tmp_h, h5.name) as w:
-            w.write_points_cells(mesh.points, _cells(mesh))
+            w.write_points_cells(points, _cells(mesh))
             for lo in range(0, n, block):
                 part = snapshots[lo:lo + block]
                 U = np.column_stack([s[1] for s in part])
