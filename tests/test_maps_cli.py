@@ -167,6 +167,22 @@ def test_synth_bad_input_writes_nothing(capsys, tmp_path):
     assert not out.exists() and not list(tmp_path.glob("syn*"))
 
 
+def test_synth_never_replaces_an_existing_file_without_overwrite(capsys, tmp_path):
+    """Issue 20 item 3: a user's file of the --out name is refused (one line, untouched, nothing
+    else written); --overwrite replaces it."""
+    write_maps(_ring(n=8), tmp_path / "model.npz", "npz")
+    out = tmp_path / "mine.npz"
+    out.write_text("user data")
+    argv = ["map", "synth", str(tmp_path / "model.npz"), "--E-s", "5", "--out", str(out)]
+    code, text, err = _run(capsys, argv)
+    assert code == 1 and err.strip().splitlines() == [
+        f"optocell map: error: --out: {out} exists; pass --overwrite to replace it, or choose another name"]
+    assert out.read_text() == "user data" and sorted(p.name for p in tmp_path.iterdir()) == ["mine.npz", "model.npz"]
+    code, text, err = _run(capsys, argv + ["--overwrite"])
+    assert code == 0, err
+    assert read_maps(out).n_frames == 1 and (tmp_path / "mine.npz.synth.json").is_file()
+
+
 @pytest.mark.parametrize("fmt, name", [("npz", "s.npz"), ("csv", "s.csv"), ("mat", "s.mat"), ("tiff", "s.tif"),
                                        ("npy", "s.npy"), ("pytfm", "s01")])
 def test_synth_writes_every_format_and_reads_back_the_same_numbers(capsys, tmp_path, fmt, name):

@@ -243,6 +243,34 @@ def synthesise(maps, *, noise: float, tikhonov: float, E_kPa: float, nu: float, 
     return out, {"noise_sigma_um": sigmas, "rms_traction_error_kPa": rms}
 
 
+def _publish_files(write, target: Path, overwrite: bool) -> list:
+    """Files written by ``write(path)`` into a staging folder beside ``target``, then renamed into
+    place; an existing file of the same name is refused unless ``overwrite`` (issue 20 item 3:
+    a user's file is never replaced without asking), and nothing is written then."""
+    import os
+    import shutil
+    import tempfile
+
+    parent = target.parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"out: cannot create the folder {parent} ({exc.strerror})") from None
+    tmp = Path(tempfile.mkdtemp(dir=parent, prefix=f".{target.name}.staging."))
+    try:
+        staged = [Path(w) for w in write(tmp / target.name)]
+        finals = [parent / w.relative_to(tmp) for w in staged]
+        clash = [f for f in finals if f.exists()]
+        if clash and not overwrite:
+            raise InputError(f"out: {clash[0]} exists; pass `overwrite` to replace it, or choose another name")
+        for w, f in zip(staged, finals):
+            f.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(w, f)
+        return finals
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
 def run_synth(args) -> int:
     from ..io.atomic import write_json
     from ..io.maps import write_maps
@@ -263,9 +291,13 @@ def run_synth(args) -> int:
     import dataclasses
 
     synth = dataclasses.replace(synth, record={"synthesis": {k: v for k, v in record.items() if k != "software"}})
-    written = write_maps(synth, target, fmt, bead_pixel_um=args.bead_pixel_size)
-    side = Path(f"{target}.synth.json") if fmt not in ("npy", "tiff") else Path(f"{target}synth.json")
-    written.append(write_json(side, record))
+    side = f"{target.name}.synth.json" if fmt not in ("npy", "tiff") else f"{target.name}synth.json"
+
+    def write(at: Path) -> list:
+        return [*write_maps(synth, at, fmt, bead_pixel_um=args.bead_pixel_size),
+                write_json(at.parent / side, record)]
+
+    written = _publish_files(write, target, bool(getattr(args, "overwrite", False)))
     result = {k: record[k] for k in ("format", "noise", "tikhonov", "seed", "E_s_kPa", "nu_s", "h_s_um",
                                      "noise_sigma_um", "rms_traction_error_kPa")}
     result["out"] = [str(w) for w in written]

@@ -576,9 +576,10 @@ OPTIONS = [
     Option("overwrite", "--overwrite", "overwrite", "bool", False, None,
            "replace the output of an earlier run in --out; files optocell did not write are kept",
            ("static", "simulate", "analytic", "fit", "batch", "sweep", "demo", "rerun") + PAT + ANALYZE + REPRO
-           + (MAP_ENERGY,), "output",
-           # reliability (issue 20 item 3): pattern export refuses an existing file without it
+           + (MAP_ENERGY, MAP_SYNTH), "output",
+           # reliability (issue 20 item 3): pattern export and map synth refuse an existing file without it
            variants=(variant("pattern export", help="replace an existing --out file"),
+                     variant(MAP_SYNTH, help="replace existing files of the --out name"),
                      variant("rerun", help="passed on to the rerun command"))),
     Option("force", "--force", "force", "bool", False, None,
            "run even if the mesh or image is estimated not to fit in memory",
