@@ -70,8 +70,14 @@ def test_map_fit_cli_writes_the_json_keys_the_files_and_the_record(tmp_path, cap
     rec = saved["record"]
     assert rec["argv"] == ["optocell", *argv]
     assert rec["inputs"]["E_s_kPa"] == E_S and rec["inputs"]["compare"] == "traction"
-    files = {f["path"]: f["sha256"] for f in rec["files"]["maps"]["files"]} if isinstance(rec["files"]["maps"].get("files"), list) else {}
-    assert hashlib.sha256(maps.read_bytes()).hexdigest() in json.dumps(rec["files"]) or files
+    assert hashlib.sha256(maps.read_bytes()).hexdigest() in json.dumps(rec["files"])
+    assert hashlib.sha256(mask.read_bytes()).hexdigest() in json.dumps(rec["files"])
+    # the keys of every result file (issue 19): the command line and its folder; the record reruns
+    assert saved["command_line"] == ["optocell", *argv] and saved["working_directory"]
+    assert main(["rerun", str(out / "map_fit.json"), "--out", str(tmp_path / "again")]) == 0
+    again = json.loads((tmp_path / "again" / "map_fit.json").read_text())
+    for k in ("sigma_back_kPa", "lp_um", "lp_um_err", "r_squared", "strain_energy_pJ"):
+        assert again[k] == saved[k], k
     z = np.load(out / "maps.npz")
     assert z["measured"].shape == z["model"].shape == z["residual"].shape == (1, 2) + z["mask"].shape
     names = doc["correlation"]["names"]

@@ -20,6 +20,7 @@ PATH: a pyTFM output prefix (``DIR/04``), a folder of pyTFM outputs, ``.npz``, `
 from __future__ import annotations
 
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -169,7 +170,7 @@ def run_energy(args) -> int:
         from ..io.atomic import staged_dir, write_csv, write_json
         from ..io.provenance import software_versions
 
-        record = {**result, "frames": frames, "command_line": _command_line(args),
+        record = {**result, "frames": frames, "command_line": _command_line(args), "working_directory": os.getcwd(),
                   "inputs": _inputs(args, maps, {"E_s_kPa": args.E_s, "nu_s": args.nu_s, "h_s_um": args.h_s}),
                   "software": software_versions()}
         out = Path(args.out)
@@ -283,7 +284,7 @@ def run_synth(args) -> int:
     maps = read_args_maps(args, mask=False)
     synth, info = synthesise(maps, noise=args.noise, tikhonov=args.tikhonov, E_kPa=args.E_s, nu=args.nu_s,
                              h_um=args.h_s, seed=args.seed)
-    record = {"command_line": _command_line(args), "format": fmt, "noise": args.noise,
+    record = {"command_line": _command_line(args), "working_directory": os.getcwd(), "format": fmt, "noise": args.noise,
               "noise_definition": "white Gaussian noise on each displacement component, standard deviation = noise x "
                                   "the largest |u| of the frame", "tikhonov": args.tikhonov, "seed": args.seed,
               "E_s_kPa": args.E_s, "nu_s": args.nu_s, "h_s_um": args.h_s, **info,

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import logging
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -206,6 +207,9 @@ def _document(a, maps, prep, result) -> dict:
     doc["record"] = {"argv": ["optocell", *(argv if argv is not None else sys.argv[1:])],
                      "inputs": inputs, "files": files, "software": software_versions(),
                      "units": "traction kPa, displacement µm, lengths µm, energy pJ, force nN, tension mN/m"}
+    # the keys every result file has (issue 19): the command line and where it ran (optocell rerun)
+    doc["command_line"] = doc["record"]["argv"]
+    doc["working_directory"] = os.getcwd()
     return doc
 
 
