@@ -56,3 +56,19 @@ def test_batch_bar_starts_before_the_first_cell(tmp_path, data):
                                                           "profile": "rectangular"},
               progress=lambda d, n: calls.append((d, n)), plot=False)
     assert calls == [(0, 1), (1, 1)]
+
+
+def test_map_fit_shows_its_stages_on_a_terminal(tmp_path, capsys, monkeypatch):
+    """A cold map fit (mesh + l_p basis, several seconds) shows its stages; --quiet/--json do not."""
+    from pathlib import Path
+
+    ex = Path(__file__).resolve().parents[1] / "examples" / "data" / "map_fit_synthetic"
+    argv = ["map", "fit", str(ex / "maps.npz"), "--mask", str(ex / "mask.npy"), "--E-s", "10", "--nu-s", "0.49",
+            "--h-s", "50", "--map-kernel", "box", "--mesh-size", "2", "--lp", "6"]
+    monkeypatch.setattr(common, "is_terminal", lambda stream=None: True)
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    assert "map fit: " in err and "pattern, mesh and l_p basis" in err and "fitting 1 map(s)" in err and "/4 " in err
+    for flags in (["--quiet"], ["--json"]):
+        assert main(argv + flags) == 0
+        assert "map fit: " not in capsys.readouterr().err, flags

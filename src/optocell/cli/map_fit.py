@@ -148,24 +148,53 @@ def run(args) -> int:
         return _run(a, out, settings, rotation, figures)
 
 
+def _progress(a, n_stages: int):
+    """Stages on stderr (a terminal only; off with --json, --no-progress/--quiet): a cold fit meshes
+    the pattern and builds the l_p basis (~7 s for a 190×190 map), a stack with --dynamic fits twice."""
+    from .common import Progress
+
+    bar = Progress("stage", enabled=not (a.json or getattr(a, "no_progress", False)), desc="map fit")
+    bar.total = n_stages
+    bar(0, n_stages)
+    bar.stage("reading the maps")
+    return bar
+
+
 def _run(a, out, settings, rotation, figures) -> int:
+    bar = _progress(a, 4 + (a.dynamic is not None))
+    try:
+        return _run_stages(a, out, settings, rotation, figures, bar)
+    finally:
+        bar.close()
+
+
+def _run_stages(a, out, settings, rotation, figures, bar) -> int:
     maps = _read(a)
     from ..maps.fit import fit_maps
     from ..maps.stack import prepare
     from ..params import Cell
 
+    bar(1, bar.total)
+    bar.stage("pattern, mesh and l_p basis")
     prep = prepare(maps, settings, pattern=_pattern(a, maps), cell=Cell(E_c=a.E_c, nu_c=a.nu_c, h_c=a.h_c),
                    mesh_size_um=a.mesh_size, mesh_grading=a.mesh_grading, fit_region=_fit_region(a, maps),
                    offset_um=a.offset, rotation_deg=0.0 if rotation == "fit" else rotation, motor_spec=a.motor,
                    outline_mask=_native_mask(a, maps))
+    bar(2, bar.total)
+    bar.stage(f"fitting {maps.n_frames} map(s)")
     result = fit_maps(prep.data, prep.system, prep.settings, prep.registration)
+    bar(3, bar.total)
     doc = _document(a, maps, prep, result)
     job = None if out is None or a.no_plot else _figure_job(figures, maps, prep, result, doc)
     if a.dynamic is not None and maps.n_frames > 1:
         from ..maps.dynamic import fit_dynamic
 
+        bar.stage(f"{a.dynamic} + {a.profile} fit of the stack")
         doc["dynamic"] = fit_dynamic(result, prep, maps, a.dynamic, a.profile, a.pa_time)
+        bar(4, bar.total)
+    bar.stage("writing")
     written = _write(a, out, maps, prep, result, doc, job) if out is not None else []
+    bar(bar.total, bar.total)
     if written:
         doc["out"] = [str(w) for w in written]
     if a.json:

@@ -673,7 +673,7 @@ _MAP_FIT_SHARED = {
     "frame_interval": dict(help="maps: seconds per frame of a stack [s]"),
     "map_pixel_size": {}, "bead_pixel_size": {}, "traction_unit": {}, "displacement_unit": {}, "stack_cell": {},
     "out": dict(help="output folder: map_fit.json, maps.npz, map_fit.png (stacks: sigma_t.csv)"),
-    "overwrite": {}, "json": {}, "no_plot": {},
+    "overwrite": {}, "json": {}, "no_plot": {}, "no_progress": {},
 }
 OPTIONS = [o if o.name not in _MAP_FIT_SHARED or MAP_FIT in o.commands else dataclasses.replace(
     o, commands=o.commands + (MAP_FIT,),
