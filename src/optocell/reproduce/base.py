@@ -8,7 +8,7 @@ from typing import Callable, Optional
 __all__ = ["Figure", "SectionResult", "DEFAULT_MESH", "FENICS_MESH"]
 
 #: the library's default mesh, as ``optocell static`` / ``simulate`` use it
-DEFAULT_MESH = "default mesh (0.7 µm at boundaries, graded ×3 inside)"
+DEFAULT_MESH = "default mesh (0.7 µm at boundaries, 0.03 r for round cells below ~1000 µm²; graded ×3 inside)"
 #: the mesh the stored legacy-FEniCS comparison ran on (benchmarks/README.md, section 1)
 FENICS_MESH = "uniform 0.8 µm mesh (15128 P2 DOFs, the legacy FEniCS comparison's)"
 
