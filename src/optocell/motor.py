@@ -239,7 +239,13 @@ def motor_field(spec: Union[str, float, int, np.ndarray, MotorField, None], patt
             raise InputError(f"{field}: angle must be finite, got {spec!r}")
         T = uniaxial(float(spec))
         return MotorField(f"uniaxial {float(spec):g} deg", tuple([T.tolist()] * nreg))
-    s = str(spec).strip().lower()
+    return _named_motor(str(spec).strip().lower(), spec, pattern, field)
+
+
+def _named_motor(s: str, spec, pattern: Pattern, field: str) -> MotorField:
+    """The motor field of a name (``isotropic``, ``x``, ``y``, ``hazard``, ``aic:A``,
+    ``tensor:...``) or of an angle written as text."""
+    nreg = len(pattern.motor_regions)
     if s == "isotropic":
         return MotorField("isotropic", tuple([ISOTROPIC.tolist()] * nreg))
     if s == "x":
