@@ -84,14 +84,14 @@ def _fe_rows(r0: float, res) -> list:
     u_an = analytic.displacement(r, r0, LP_UM, SIGMA_KPA, res.system.model.cell)
     err = float(np.max(np.abs(u_fe - u_an)) / np.max(np.abs(u_an)))
     mesh = f"{DEFAULT_MESH}, {res.system.n_dofs} DOFs"
-    tol = "FE error of the default mesh (README: -1.5e-4)"
+    tol = "FE error of the default mesh (docs/validation.md: -1.5e-4)"
     return [
         judge("4", "U_s, FE isotropic disc [pJ]", None, res.strain_energy_pJ,
               Expect(reference=U, reference_name="Eq. 11", ref_tol=1e-3), note=tol, mesh=mesh),
         judge("4", "F_tot, FE isotropic disc [nN]", None, res.total_force_nN,
               Expect(reference=F, reference_name="Eq. 13 (corrected)", ref_tol=1e-3), mesh=mesh),
         judge("4", "max |u_r FE - Eq. 10| / max |u_r| on the +x radius (Fig. 2a)", None, err,
-              Expect(upper=1e-3, bound_name="Fig. 2a: 'agree very well'; README: 4.9e-4"), mesh=mesh, figure="fig2a_radial.png"),
+              Expect(upper=1e-3, bound_name="Fig. 2a: 'agree very well'; docs/validation.md: 4.9e-4"), mesh=mesh, figure="fig2a_radial.png"),
     ]
 
 
