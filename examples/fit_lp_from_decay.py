@@ -1,7 +1,7 @@
 """Why l_p needs more than the energy level, and how a displacement decay profile fixes it.
 
 The baseline energy is U_s = σ_back² · U_unit(l_p): for every l_p there is a σ_back that gives
-the measured level, so the baseline alone cannot determine both (``resolve_lp`` refuses). The
+the measured level, so the baseline alone cannot determine both (a fit without l_p is refused). The
 *shape* of the substrate displacement near the cell edge (Fig. S1a-b) does: for the disc it is
 the analytic Eq. 10, |u|(d) ∝ I1((r0 - d)/l_p) / I1(r0/l_p).
 
@@ -19,8 +19,9 @@ import numpy as np
 
 from optocell import analytic
 from optocell.errors import InputError
-from optocell.fit.baseline import fit_lp_from_decay, resolve_lp
+from optocell.fit.baseline import fit_lp_from_decay
 from optocell.io.atomic import write_json
+from optocell.specs.assemble import FitOptions, FitProblem
 
 
 def main(argv=None) -> None:
@@ -34,8 +35,8 @@ def main(argv=None) -> None:
         sb = 3.91 * np.sqrt(analytic.strain_energy_pJ(r0, 3.75, 1.0) / analytic.strain_energy_pJ(r0, lp, 1.0))
         print(f"l_p = {lp:5.2f} µm, sigma_back = {sb:5.2f} kPa -> U_s = {analytic.strain_energy_pJ(r0, lp, sb):.4f} pJ")
     try:
-        resolve_lp(None, None)
-        raise AssertionError("resolve_lp must refuse the baseline alone")
+        FitProblem.from_options(FitOptions(lp_um=None)).require_lp()
+        raise AssertionError("a fit must refuse the baseline alone")
     except InputError as exc:
         print(f"InputError: {exc}")
     d = np.linspace(0.0, 12.0, 25)

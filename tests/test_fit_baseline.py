@@ -9,7 +9,7 @@ import pytest
 
 from optocell import analytic
 from optocell.errors import InputError
-from optocell.fit.baseline import fit_baseline, fit_lp_from_decay, fit_sigma_back, read_decay_profile, resolve_lp
+from optocell.fit.baseline import fit_baseline, fit_lp_from_decay, fit_sigma_back, read_decay_profile
 from optocell.fit.data import curve_from_arrays
 from optocell.fit.photoactivation import Forward
 
@@ -104,15 +104,21 @@ def test_decay_profile_file_and_errors(tmp_path):
 
 
 def test_resolve_lp():
-    assert resolve_lp(3.75) == (3.75, None, "given")
+    """The one l_p resolver (optocell.specs.lp): given, unknown (refused by the problem), decay."""
+    from optocell.specs.assemble import FitOptions, FitProblem
+    from optocell.specs.lp import resolve_lp
+
+    g = resolve_lp({"lp": 3.75}, "given")
+    assert (g.lp_um, g.stderr_um, g.source) == (3.75, None, "given")
+    none = resolve_lp({"lp": None}, "default")
+    assert none.lp_um is None
     with pytest.raises(InputError) as exc:
-        resolve_lp(None, None)
+        FitProblem(FitOptions(), none).require_lp()
     msg = str(exc.value)
     assert msg.startswith("lp:") and "cannot fix both" in msg and "\n" not in msg
-    with pytest.raises(InputError, match="^lp:"):
-        resolve_lp(-1.0)
-    fit = fit_lp_from_decay(np.arange(10.0), np.exp(-np.arange(10.0) / 2), pattern="hazard")
+    decay = (np.arange(10.0), np.exp(-np.arange(10.0) / 2))
+    v = {"lp": 3.0, "pattern": "hazard", "area": 1000.0}
     with pytest.raises(InputError, match="^lp: give either"):
-        resolve_lp(3.0, fit)
-    lp, se, src = resolve_lp(None, fit)
-    assert lp == pytest.approx(2.0) and src.startswith("decay")
+        resolve_lp(v, "given", decay)
+    got = resolve_lp(v, "preset", decay, "hazard")  # a preset's l_p yields to a measured decay profile
+    assert got.lp_um == pytest.approx(2.0) and got.source.startswith("decay") and got.decay is not None

@@ -246,15 +246,15 @@ def test_non_finite_result_is_exit_1_and_nothing_written(tmp_path, capsys, monke
     assert len(err) == 1 and "--E-c" in err[-1] and "physical range" in err[-1]
     assert not out.exists()
     # a NaN result that gets through anyway is refused by the strict JSON writer, naming its key
-    import optocell.cli.static as cs
+    import optocell.specs.assemble as cs
 
-    real = cs.solve_from_values
+    real = cs.solve_static_run
 
     def nan_result(v):
         res, d = real(v)
         return res, {**d, "strain_energy_pJ": float("nan")}
 
-    monkeypatch.setattr(cs, "solve_from_values", nan_result)
+    monkeypatch.setattr(cs, "solve_static_run", nan_result)
     assert main(["static", "--mesh-size", "3", "--json", "--out", str(out)]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "strain_energy_pJ: the result is not a finite number" in err[0], err

@@ -8,7 +8,11 @@ from optocell.cli import main
 from optocell.errors import InputError, InputErrors
 from optocell.specs import OPTIONS, GeometrySpec, ModelSpec, RunSpec, cli_message, options_for
 from optocell.specs import table as T
-from optocell.specs.fitting import fit_options
+from optocell.specs.assemble import FitProblem, fit_problem
+
+
+def fit_options(run):
+    return fit_problem(run).options
 
 
 def test_table_rows_are_consistent():
@@ -84,11 +88,10 @@ def test_fit_lp_series_is_the_systems_lp():
     # with other substrate parameters the series l_p is that of the fit's own model (4.95 µm at
     # E_s = 10 kPa, not the default model's 6.95 µm), and its system uses exactly that l_p
     from optocell.params import Substrate
-    from optocell.specs.fitting import fit_trace
 
     f = fit_options(RunSpec.resolve("fit", {"lp": "series", "E_s": 10.0, "area": 300.0, "mesh_size": 4.0}))
     assert f.lp_um == pytest.approx(Model(substrate=Substrate(E_s=10.0), lp=None).penetration_length)
-    assert fit_trace(f).system.model.penetration_length == pytest.approx(f.lp_um, rel=1e-12)
+    assert FitProblem.from_options(f).system().model.penetration_length == pytest.approx(f.lp_um, rel=1e-12)
 
 
 def test_cli_names_the_flag_library_names_the_field():

@@ -44,3 +44,34 @@ def section9(model: Model, area_um2: float = 1000.0, total_force_nN: float = 100
 def effective_boundary(R_um: float) -> dict:
     B = (1.5 * math.pi + 3.0) * R_um
     return {"effective_boundary_um": B, "disc_circumference_um": 2 * math.pi * R_um, "effective_boundary_ratio": B / (2 * math.pi * R_um)}
+
+
+def static_comparison(system, result, sigma_back_kPa: float, mesh_size_um=None, mesh_grading=None) -> dict:
+    """What ``optocell static`` adds to a solved pattern (keys of its summary):
+
+    * isotropic disc: the closed form of Section 4 (:func:`optocell.analytic.strain_energy_pJ`)
+      and the FE error against it (``analytic_strain_energy_pJ``, ``relative_error_vs_analytic``);
+    * hazard: the effective boundary of Section 10 and U_s against the disc of the same cell
+      area and parameters with the disc's default motor σ_yy (Eq. 30), solved on the same mesh
+      options (``disc_y_strain_energy_pJ``, ``strain_energy_ratio_to_disc_y``).
+    """
+    from . import analytic
+
+    pattern, model = system.pattern, system.model
+    d: dict = {}
+    if pattern.kind == "disc" and system.ops.motor.label == "isotropic":
+        ua = analytic.strain_energy_pJ(pattern.param("R_um"), model.penetration_length, sigma_back_kPa,
+                                       model.cell, model.substrate)
+        d["analytic_strain_energy_pJ"] = ua
+        d["relative_error_vs_analytic"] = (result.strain_energy_pJ - ua) / ua if ua else None
+    if pattern.kind == "hazard":
+        from .patterns import disc
+        from .static import solve_static
+        from .system import build_system
+
+        d.update(effective_boundary(pattern.param("R_um")))
+        ref = solve_static(build_system(disc(pattern.param("area_um2")), model, "y", mesh_size_um,
+                                        mesh_grading=mesh_grading), sigma_back_kPa)
+        d["disc_y_strain_energy_pJ"] = ref.strain_energy_pJ
+        d["strain_energy_ratio_to_disc_y"] = result.strain_energy_pJ / ref.strain_energy_pJ
+    return d

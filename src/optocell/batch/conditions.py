@@ -22,7 +22,8 @@ from typing import Mapping, Optional
 
 from ..errors import InputError, InputErrors
 from ..specs import table as T
-from ..specs.fitting import FitOptions, fit_options, require_lp
+from ..specs.assemble import FitProblem, fit_problem
+from ..specs.fitting import FitOptions
 from ..specs.check import check_values, relabel
 from ..specs.spec import RunSpec
 
@@ -82,7 +83,7 @@ def resolve_options(**options) -> FitOptions:
     """The :class:`FitOptions` of ``optocell fit`` options given as keywords (names or keys
     with units, e.g. ``resolve_options(pattern="disc", area_um2=500, lp_um=2.65)``)."""
     given, decay = base_values(options)
-    return fit_options(RunSpec.resolve("batch", given), decay)
+    return fit_problem(RunSpec.resolve("batch", given), decay).options
 
 
 def options_for_conditions(conditions: list, base: Optional[Mapping] = None, cond_map: Optional[dict] = None) -> dict:
@@ -93,13 +94,13 @@ def options_for_conditions(conditions: list, base: Optional[Mapping] = None, con
     """
     cond_map = cond_map or {}
     given, decay = base_values(base)
-    base_opts = fit_options(RunSpec.resolve("batch", given), decay)
+    base_opts = fit_problem(RunSpec.resolve("batch", given), decay).options
     out = {}
     checked = set()
     for c in conditions:  # every condition is checked (its pattern built) before any cell runs
         over = cond_map.get(c, {})
         opts = base_opts if not over else _condition_options(c, given, decay, over)
-        require_lp(opts, c)
+        FitProblem.from_options(opts).require_lp(c)
         if id(opts) not in checked:
             _check_pattern(c, opts, over)
             checked.add(id(opts))
@@ -113,10 +114,8 @@ def options_for_conditions(conditions: list, base: Optional[Mapping] = None, con
 def _check_pattern(name: str, opts: FitOptions, over: dict) -> None:
     """Build the condition's pattern (a hazard too small for its arms, a folder as pattern file:
     refused here, naming the map key, instead of failing every cell of the condition)."""
-    from ..specs.fitting import check_fit_pattern
-
     try:
-        check_fit_pattern(opts)
+        FitProblem.from_options(opts).pattern()
     except InputError as exc:
         field = str(exc).partition(": ")[0]
         o = T.lookup(field)
@@ -138,7 +137,7 @@ def _condition_options(name: str, given: dict, decay, over: dict) -> FitOptions:
         decay = None
     kw.update(over)
     try:
-        return fit_options(RunSpec.resolve("batch", kw), decay)
+        return fit_problem(RunSpec.resolve("batch", kw), decay).options
     except InputError as exc:
         field = str(exc).partition(": ")[0]
         o = T.lookup(field)

@@ -23,7 +23,7 @@ config key with the unit (``area_um2``, ``lp_um``, ``sigma_back_kPa``, ``sigma0_
 ``[base]`` < the run's own values. A run that sets ``pattern`` but not ``motor`` uses that
 pattern's default motor. Not available in sweeps: ``fields``, ``fields_every``.
 
-Each run builds its system with :func:`optocell.system.build_system` (cached per worker:
+Each run builds its system with :func:`optocell.specs.assemble.build_run` (cached per worker:
 runs that share the geometry reuse mesh and assembly, runs that share the model reuse the
 factorizations) exactly as ``optocell simulate`` does, and is summarised with
 :func:`optocell.timecourse.summarize`. Static runs (profile ``none`` with an elastic or
@@ -295,17 +295,14 @@ def sweep_task(task: dict) -> dict:
     from ..activation import NoActivation
     from ..laws import FLUIDS
     from ..params import FJ_PER_PJ
+    from ..specs.assemble import build_run
     from ..static import solve_static
-    from ..system import build_system
     from ..timecourse import simulate, summarize
 
     t0 = time.perf_counter()
     v = task["options"]
-    model, pattern, motor, profile, pa, protocol = _build(v)
-    from ..specs.build import build_pa_motor
-
-    system = build_system(pattern, model, motor, v["mesh_size"], pa_region=pa, mesh_grading=v["mesh_grading"],
-                          pa_motor=build_pa_motor(v, pattern))
+    system, protocol = build_run(v)  # exactly as optocell simulate builds it
+    model, pattern, profile = system.model, system.pattern, protocol.profile
     sb = float(v["sigma_back"])
     out = {}
     if isinstance(profile, NoActivation) and protocol.law not in FLUIDS:

@@ -8,14 +8,15 @@ from .celldata import CELL, CONDITION, ENERGY, TIME
 
 
 def synthetic_cells(n_cells: int = 4, conditions=("control",), seed: int = 0, pattern: str = "disc",
-                    area_um2: float = 500.0, lp_um: float = 2.65, motor="y", law: str = "kelvin-voigt",
+                    area_um2: float = 500.0, lp_um: Optional[float] = None, motor="y", law: str = "kelvin-voigt",
                     mesh_size_um: Optional[float] = 2.0, sigma_back_kPa: float = 2.23, profile=None,
                     spread: float = 0.1, noise: float = 0.02, every_s: float = 10.0, t_first_s: float = -100.0,
                     t_last_s: float = 900.0, dt_s: float = 1.0) -> dict:
     """Synthetic per-cell strain-energy curves as a long table ``{column: list}``.
 
     Each cell is simulated with optocell (:func:`optocell.timecourse.simulate`; preset-like
-    parameters: Table 2/3 Disc 500 µm² by default), with σ_back and the double-sigmoid PA
+    parameters: Table 2/3 Disc 500 µm² by default, so ``lp_um`` None is that preset's l_p, 2.65 µm,
+    not the option table's 4 µm), with σ_back and the double-sigmoid PA
     parameters varied by ``spread`` (relative, log-normal), sampled every ``every_s`` s with
     ``noise`` relative Gaussian noise. Columns: ``cell_id, condition, time_s,
     strain_energy_pJ``; ``truth`` (not a column) maps cell ids to their true parameters.
@@ -29,6 +30,9 @@ def synthetic_cells(n_cells: int = 4, conditions=("control",), seed: int = 0, pa
     from ..system import build_system
     from ..timecourse import Protocol, simulate
 
+    from ..fit import presets
+
+    lp_um = presets.get("disc500")["lp_um"] if lp_um is None else lp_um
     base = profile or DoubleSigmoid(1.2, 46.0, 291.0, 13.0, 42.0)  # Table 3, Disc 500 µm²
     pat = make_pattern(pattern, area_um2)
     system = build_system(pat, Model(lp=lp_um), motor_field(motor, pat), mesh_size_um=mesh_size_um)

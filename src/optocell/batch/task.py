@@ -23,8 +23,9 @@ def cell_task(task: dict) -> dict:
     record). Runs in a worker: plain data in and out.
     """
     from ..fit.data import curve_from_arrays
-    from ..fit.photoactivation import fit_curve
-    from ..specs.fitting import FitOptions, fit_trace
+    from ..fit.run import fit_one
+    from ..specs.assemble import FitProblem
+    from ..specs.fitting import FitOptions
 
     t0 = time.perf_counter()
     c = task["cell"]
@@ -41,19 +42,11 @@ def cell_task(task: dict) -> dict:
         pa = opts.pulse_onsets_s[0]
     curve = curve_from_arrays(c["time_s"], c["strain_energy_pJ"], pa_time_s=0.0 if pa is None else pa,
                               source=c.get("source"), condition=c.get("condition"))
-    trace = fit_trace(opts)
-    kw = dict(dt_max_s=o["dt_max_s"], lp_um=o["lp_um"], lp_stderr_um=o["lp_stderr_um"], lp_source=o["lp_source"],
-              free_background=o["free_background"], absolute_sigma=o["absolute_sigma"], drift=opts.drift,
-              pulse_onsets_s=opts.pulse_onsets_s, tried=("select",) if opts.select else ())
-    forwards: dict = {}  # the fitted law's forward model and baseline, reused by the selection
-    fit = fit_curve(curve, trace, o["model"], o["profile"], start=o["start"], quiet=True, forwards=forwards, **kw)
-    res = _result(c, o, fit, curve)
-    res.update(_geometry(trace, opts))  # what was fitted: the system's pattern and areas
-    if opts.select:
-        from ..fit.selection import select_models
-
-        sel = select_models(curve, trace, starts={o["profile"]: o["start"]} if o["start"] else None,
-                            precomputed=[fit], forwards=forwards, **kw)
+    done = fit_one(FitProblem.from_options(opts), curve, quiet=True)  # as optocell fit fits one curve
+    res = _result(c, o, done.fit, curve)
+    res.update(_geometry(done.trace, opts))  # what was fitted: the system's pattern and areas
+    if done.selection is not None:
+        sel = done.selection
         res["ranking"] = [{**r, "aic": finite_or_none(r["aic"])} for r in sel.ranking()]
         res["aic_winner"] = f"{sel.best.law} + {sel.best.profile_name}"
     res["fit_time_s"] = time.perf_counter() - t0

@@ -44,19 +44,17 @@ def run(args) -> int:
 def static_step(out, h, say) -> dict:
     """1. FE disc vs the analytic disc, and the Section 10 hazard / disc comparison."""
     from .. import analytic
-    from ..params import Model
-    from ..patterns import disc, hazard
-    from ..static import solve_static
-    from ..system import build_system
+    from ..specs import table as T
+    from ..specs.assemble import solve_static_run
     from .static import write_outputs as write_static_outputs
 
     say("1. static contractile disc, FE vs analytic (σ = 4 kPa, l_p = 4 µm, 1000 µm²)")
-    m4 = Model(lp=4.0)
-    iso = solve_static(build_system(disc(1000), m4, "isotropic", h), 4.0)
+    v = {**T.defaults("static"), "pattern": "disc", "area": 1000.0, "lp": 4.0, "sigma_back": 4.0, "mesh_size": h}
+    iso, _ = solve_static_run({**v, "motor": "isotropic"})
     ua = analytic.strain_energy_pJ(analytic.radius_from_area(1000), 4.0, 4.0)
     fa = analytic.total_force_nN(analytic.radius_from_area(1000), 4.0, 4.0)
-    dy = solve_static(build_system(disc(1000), m4, "y", h), 4.0)
-    hz = solve_static(build_system(hazard(1000), m4, "default", h), 4.0)
+    dy, _ = solve_static_run({**v, "motor": "y"})
+    hz, _ = solve_static_run({**v, "pattern": "hazard", "motor": "default"})
     s = {
         "disc_isotropic_strain_energy_pJ": iso.strain_energy_pJ,
         "analytic_strain_energy_pJ": ua,
@@ -79,20 +77,19 @@ def static_step(out, h, say) -> dict:
 
 def time_course_step(out, h, say):
     """2. The paper's Disc 1000 µm² time course → ``(report, time course, system, preset, profile)``."""
-    from ..activation import DoubleSigmoid
     from ..fit import presets
     from ..io.atomic import write_csv, write_json
-    from ..params import Model
-    from ..patterns import disc
     from ..plot.timecourse import energy_figure
-    from ..system import build_system
-    from ..timecourse import Protocol, simulate
+    from ..specs.assemble import build_run
+    from ..specs.spec import RunSpec
+    from ..timecourse import simulate
 
     p = presets.get("disc1000")
     say(f"2. time course, preset disc1000 ({p['source']}), Kelvin-Voigt + double sigmoid")
-    prof = DoubleSigmoid(p["sigma0_kPa"], p["t_act_s"], p["t_rel_s"], p["tau_act_s"], p["tau_rel_s"])
-    system = build_system(disc(1000), Model(lp=p["lp_um"]), p["motor"], h)
-    tc = simulate(system, Protocol(p["sigma_back_kPa"], prof, "kelvin-voigt", -300.0, 1000.0, 1.0))
+    run = RunSpec.from_preset("disc1000", "simulate", mesh_size=h, t_start=-300.0, t_end=1000.0, dt=1.0)
+    system, protocol = build_run(run.values())
+    prof = protocol.profile
+    tc = simulate(system, protocol)
     summ = tc.summary()
     tcs = {k: summ[k] for k in ("baseline_strain_energy_pJ", "peak_strain_energy_pJ", "peak_time_s", "relative_increase",
                                 "half_return_time_s", "sigma_max_kPa")}
@@ -109,8 +106,10 @@ def fit_step(out, h, say, tc, system, p, prof, seed: int) -> dict:
     """3. The time course sampled every 10 s with 2 % noise, fitted back (what ``optocell fit`` writes)."""
     from ..fit.data import curve_from_arrays, write_curve_csv
     from ..fit.outputs import fit_columns, fit_document, fit_figures, write_fit_outputs
-    from ..fit.photoactivation import fit_curve, system_trace
+    from ..fit.run import fit_one
     from ..io.provenance import software_versions
+    from ..specs.assemble import FitProblem
+    from ..specs.fitting import FitOptions
 
     say("3. fit: the curve sampled every 10 s with 2 % noise, fitted back")
     rng = np.random.default_rng(seed)
@@ -120,7 +119,9 @@ def fit_step(out, h, say, tc, system, p, prof, seed: int) -> dict:
                               source="demo synthetic")
     write_curve_csv(out / "fit" / "data.csv", curve)
     tfit = time.perf_counter()
-    res = fit_curve(curve, system_trace(system), "kelvin-voigt", "double-sigmoid", lp_um=p["lp_um"])
+    problem = FitProblem.from_options(FitOptions(pattern="disc", area_um2=1000.0, lp_um=p["lp_um"], motor=p["motor"],
+                                                 mesh_size_um=h))  # the system of step 2 (cached)
+    res = fit_one(problem, curve, quiet=False).fit
     c = res.contract()
     truth = {k: p[k] for k in ("sigma_back_kPa", "sigma0_kPa", "t_act_s", "t_rel_s", "tau_act_s", "tau_rel_s")}
     truth["sigma_max_kPa"] = prof.sigma_max_kPa

@@ -58,26 +58,31 @@ def run(args) -> int:
 
 def _run(args, spec, out, figures) -> int:
     from ..fit.data import read_curve
-    from ..fit.photoactivation import fit_curve
+    from ..fit.run import fit_one
     from ..io.provenance import software_versions
-    from ..specs.fitting import fit_settings, fit_trace, require_lp
+    from ..specs.assemble import fit_problem
 
-    opts, decay = fit_settings(spec)
+    problem = fit_problem(spec)
+    opts, decay = problem.options, problem.lp.decay
     curve = read_curve(args.data, pa_time_s=_pa_time(opts), condition=spec.fit.condition,
-                       options=opts.read_options())
-    require_lp(opts)
+                       options=problem.read_options())
+    problem.require_lp()
     bar = _progress(spec, opts)
-    trace = fit_trace(opts)
+    from ..fit.photoactivation import system_trace
+
+    trace = system_trace(problem.system())
     bar(1, bar.total)
     bar.stage(f"{opts.model} + {opts.profile}" + (" + linear drift" if opts.drift == "linear" else ""))
-    kw = dict(dt_max_s=opts.dt_max_s, lp_um=opts.lp_um, lp_stderr_um=opts.lp_stderr_um, lp_source=opts.lp_source,
-              decay=decay, free_background=opts.free_background, absolute_sigma=opts.absolute_sigma,
-              drift=opts.drift, pulse_onsets_s=opts.pulse_onsets_s, tried=("select",) if spec.fit.select else ())
-    forwards: dict = {}  # the fitted law's forward model and baseline, reused by --select
+
+    def step(law, prof):  # --select: the requested fit (step 2), then each combination a step of the bar
+        if bar.last < 2:
+            bar(2, bar.total)
+        bar(bar.last + 1, bar.total)
+        bar.stage(f"--select: {law} + {prof} done")
+
     # one message per finding: printed by _print_result, or (--json) logged once by the fit
-    fit = fit_curve(curve, trace, opts.model, opts.profile, start=opts.start_dict, forwards=forwards,
-                    quiet=not spec.output.json, **kw)
-    selection = _select(curve, trace, opts, fit, forwards, bar, kw) if spec.fit.select else None
+    done = fit_one(problem, curve, quiet=not spec.output.json, trace=trace, step=step)
+    fit, selection = done.fit, done.selection
     bar.close()
 
     geometry = _geometry(trace, opts)
@@ -102,21 +107,6 @@ def _run(args, spec, out, figures) -> int:
     if written:
         print(f"wrote {len(written)} file(s) to {out}: {', '.join(Path(w).name for w in written)}")
     return 0
-
-
-def _select(curve, trace, opts, fit, forwards, bar, kw):
-    """--select: every law × profile (the requested fit and its forward model reused), each
-    one a step of the progress bar."""
-    from ..fit.selection import select_models
-
-    starts = {opts.profile: opts.start_dict} if opts.start else None
-    bar(2, bar.total)
-
-    def step(law, prof):
-        bar(bar.last + 1, bar.total)
-        bar.stage(f"--select: {law} + {prof} done")
-
-    return select_models(curve, trace, starts=starts, precomputed=[fit], forwards=forwards, progress=step, **kw)
 
 
 def _printout(spec, opts, curve, head, desc, selection, geometry) -> dict:

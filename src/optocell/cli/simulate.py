@@ -19,19 +19,6 @@ def register(sub):
                         ("config", {"nargs": "?", "help": "optional TOML config ([simulate] table, see `optocell init`)"}))
 
 
-def build(v: dict):
-    """The system and protocol of resolved simulate values (``RunSpec.values()``)."""
-    from ..specs.build import build_simulation
-    from ..system import build_system
-
-    model, pattern, motor, _, pa, protocol = build_simulation(v)
-    from ..specs.build import build_pa_motor
-
-    system = build_system(pattern, model, motor, v["mesh_size"], pa_region=pa, mesh_grading=v["mesh_grading"],
-                          pa_motor=build_pa_motor(v, pattern))
-    return system, protocol
-
-
 def run(args) -> int:
     spec = options.run_spec(args, "simulate")
     with figure_process(bool(spec.output.out) and not spec.output.no_plot) as figures:
@@ -39,10 +26,11 @@ def run(args) -> int:
 
 
 def _run(spec, figures) -> int:
+    from ..specs.assemble import build_run
     from ..timecourse import simulate
 
     v = spec.values()
-    system, protocol = build(v)
+    system, protocol = build_run(v)
     progress = None
     bar = None
     quiet = spec.output.no_progress or spec.output.json

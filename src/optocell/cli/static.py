@@ -13,40 +13,11 @@ def register(sub):
                         ("config", {"nargs": "?", "help": "optional TOML config ([static] table); flags override it"}))
 
 
-def solve_from_values(v: dict):
-    """Build and solve the static problem from resolved option values → (result, summary dict)."""
-    from .. import analytic, scaling
-    from ..static import solve_static
-    from ..system import build_system
-    from ..specs.build import build_model, build_motor, build_pa_motor, build_pattern
-
-    model = build_model(v)
-    pattern = build_pattern(v)
-    motor = build_motor(v, pattern)
-    system = build_system(pattern, model, motor, v["mesh_size"], mesh_grading=v["mesh_grading"],
-                          pa_motor=build_pa_motor(v, pattern))
-    res = solve_static(system, v["sigma_back"])
-    d = res.summary()
-    if pattern.kind == "disc":
-        R = pattern.param("R_um")
-        if motor.label == "isotropic":
-            ua = analytic.strain_energy_pJ(R, model.penetration_length, v["sigma_back"], model.cell, model.substrate)
-            d["analytic_strain_energy_pJ"] = ua
-            d["relative_error_vs_analytic"] = (res.strain_energy_pJ - ua) / ua if ua else None
-    if pattern.kind == "hazard":
-        d.update(scaling.effective_boundary(pattern.param("R_um")))
-        # Section 10: the same cell parameters on the disc with the disc default motor (Eq. 30)
-        from ..patterns import disc
-
-        ref = solve_static(build_system(disc(pattern.param("area_um2")), model, "y", v["mesh_size"], mesh_grading=v["mesh_grading"]), v["sigma_back"])
-        d["disc_y_strain_energy_pJ"] = ref.strain_energy_pJ
-        d["strain_energy_ratio_to_disc_y"] = res.strain_energy_pJ / ref.strain_energy_pJ
-    return res, d
-
-
 def run(args) -> int:
+    from ..specs import assemble
+
     spec = options.run_spec(args, "static")
-    res, d = solve_from_values(spec.values())
+    res, d = assemble.solve_static_run(spec.values())
     from ..io.provenance import geometry_record, run_record
 
     d.update(run_record())  # the command line that wrote it (optocell rerun)

@@ -30,7 +30,7 @@ from typing import Optional
 
 import numpy as np
 
-from ..errors import InputError, require_positive
+from ..errors import InputError
 from . import stats
 
 log = logging.getLogger(__name__)
@@ -187,19 +187,6 @@ def fit_lp_from_decay(distance_um, displacement_um, pattern: str = "disc", radiu
     return DecayFit(lp_um=float(best.x[1]), lp_stderr_um=float(se[1]), amplitude_um=float(best.x[0]),
                     amplitude_stderr_um=float(se[0]), method=method if isinstance(method, str) else "model", radius_um=radius_um, n_points=n, rss_um2=rss,
                     distance_um=d, displacement_um=u, warnings=tuple(warnings))
-
-
-def resolve_lp(lp_um: Optional[float] = None, decay: Optional[DecayFit] = None) -> tuple[float, Optional[float], str]:
-    """(l_p, its standard error or None, source) from a given value or a decay-profile fit."""
-    if lp_um is not None and decay is not None:
-        raise InputError("lp: give either l_p or a displacement decay profile (decay), not both")
-    if lp_um is not None:
-        return require_positive(lp_um, "lp", "µm"), None, "given"
-    if decay is not None:
-        return decay.lp_um, decay.lp_stderr_um, f"decay profile ({decay.method})"
-    raise InputError("lp: the baseline energy alone cannot fix both l_p and sigma_back (U_s = sigma_back² · "
-                     "U_unit(l_p) for any l_p); give l_p (lp, µm) or a displacement decay profile (decay: a CSV "
-                     f"with {DISTANCE}, {DISPLACEMENT})")
 
 
 # --------------------------------------------------------------------------- background stress

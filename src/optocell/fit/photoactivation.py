@@ -118,7 +118,7 @@ def system_trace(system) -> TraceFn:
     return trace
 
 
-def build_trace(pattern="disc", area_um2: float = 1000.0, lp_um: float = 3.75, motor="default",
+def build_trace(pattern="disc", area_um2: float = 1000.0, lp_um: Optional[float] = None, motor="default",
                 mesh_size_um: Optional[float] = None, model=None, pa_region=None, mesh_grading=None,
                 pa_motor=None) -> TraceFn:
     """Build (once; cached by :func:`optocell.system.build_system`) the system of a pattern and
@@ -127,14 +127,17 @@ def build_trace(pattern="disc", area_um2: float = 1000.0, lp_um: float = 3.75, m
     :class:`~optocell.motor.MotorField`; ``pa_region``: a region object (see
     ``optocell.specs.build.build_pa_region``) for local PA (a pattern with further options, a
     pattern file or an image: build it first, e.g. with ``optocell.specs.build.build_pattern``);
-    ``pa_motor``: orientation of the PA stress (default: ``motor``'s)."""
+    ``pa_motor``: orientation of the PA stress (default: ``motor``'s); ``lp_um``: the l_p of a
+    default :class:`~optocell.params.Model` (None: its default), or give ``model`` (with its l_p)."""
     from ..motor import MotorField, motor_field
     from ..params import Model
     from ..patterns import make_pattern
     from ..system import build_system
 
     pat = make_pattern(pattern, area_um2) if isinstance(pattern, str) else pattern
-    mdl = Model(lp=lp_um) if model is None else model.with_lp(lp_um)
+    if model is not None and lp_um is not None:
+        raise TypeError("build_trace: give l_p in the model or as lp_um, not both")
+    mdl = model if model is not None else Model() if lp_um is None else Model(lp=lp_um)
     mot = motor if isinstance(motor, MotorField) else motor_field(motor, pat)
     kw = {"pa_region": pa_region} if pa_region is not None else {}
     if mesh_grading is not None:

@@ -55,7 +55,7 @@ def fit_dynamic(result, prep, maps, law: str, profile: str, pa_time_s=None) -> d
     err = np.asarray(result.frames["sigma_back_kPa_err"], float)
     curve = curve_from_arrays(maps.times_s, U1 * sig**2, std_pJ=np.maximum(2 * U1 * np.abs(sig) * err, 1e-12),
                               pa_time_s=0.0 if pa_time_s is None else float(pa_time_s), source="map fit sigma_t")
-    trace = build_trace(sys0.pattern, lp_um=lp, motor=system.ops.motor, mesh_size_um=sys0.mesh.mesh_size_um,
+    trace = build_trace(sys0.pattern, motor=system.ops.motor, mesh_size_um=sys0.mesh.mesh_size_um,
                         model=model)
     fit = fit_curve(curve, trace, law, profile, lp_um=lp, lp_stderr_um=lp_err, lp_source="map fit")
     out = fit.contract()
