@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from optocell.fit import presets
+from optocell import presets
 from optocell.fit.data import curve_from_arrays, read_curve, write_curve_csv
 from optocell.fit.photoactivation import build_trace, fit_curve, sample_profile
 from optocell.fit.selection import select_models

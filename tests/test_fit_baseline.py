@@ -118,7 +118,9 @@ def test_resolve_lp():
     assert msg.startswith("lp:") and "cannot fix both" in msg and "\n" not in msg
     decay = (np.arange(10.0), np.exp(-np.arange(10.0) / 2))
     v = {"lp": 3.0, "pattern": "hazard", "area": 1000.0}
+    from optocell.fit.baseline import lp_decay_fit
+
     with pytest.raises(InputError, match="^lp: give either"):
-        resolve_lp(v, "given", decay)
-    got = resolve_lp(v, "preset", decay, "hazard")  # a preset's l_p yields to a measured decay profile
+        resolve_lp(v, "given", decay, fit_decay=lp_decay_fit)
+    got = resolve_lp(v, "preset", decay, "hazard", lp_decay_fit)  # a preset's l_p yields to a measured decay profile
     assert got.lp_um == pytest.approx(2.0) and got.source.startswith("decay") and got.decay is not None

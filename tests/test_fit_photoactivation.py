@@ -9,7 +9,8 @@ import pytest
 
 from optocell.activation import DoubleSigmoid, Exponential, Rectangular
 from optocell.errors import InputError
-from optocell.fit import presets, stats
+from optocell import presets
+from optocell.fit import stats
 from optocell.fit.baseline import fit_baseline
 from optocell.fit.data import curve_from_arrays
 from optocell.fit.photoactivation import Forward, check_law, fit_curve, fit_photoactivation, sample_profile

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from optocell.errors import InputError
-from optocell.fit import presets
+from optocell import presets
 
 KEYS = {"pattern", "area_um2", "lp_um", "sigma_back_kPa", "motor", "model", "profile", "sigma0_kPa", "t_act_s",
         "t_rel_s", "tau_act_s", "tau_rel_s", "source"}

@@ -69,6 +69,10 @@ def test_workflow_folders_import_one_way():
     assert not both, both
     # the order today: cli > batch > specs > fit > io, analysis above io; the core below all
     assert ("specs", "batch") not in arrows and ("fit", "specs") not in arrows and ("io", "specs") not in arrows
+    # issue 21: specs and fit are side by side (the specs read presets from the core; the fit layer
+    # takes a FitProblem as plain data and is passed in where the specs need it: a decay fit)
+    assert ("specs", "fit") not in arrows, sorted(a for a, deps in g.items() for b in deps
+                                                  if _area(a) == "specs" and _area(b) == "fit")
     # reproduce (issue 23) sits just below cli: it may use specs, fit, analysis, io and plot; only cli imports it
     assert {a for a, b in arrows if b == "reproduce"} <= {"cli"}, sorted(arrows)
     # maps (issue 18): cli > batch > maps > specs > fit > io (maps may import specs, fit, io)

@@ -22,6 +22,7 @@ from typing import Mapping, Optional
 
 from ..errors import InputError, InputErrors
 from ..specs import table as T
+from ..fit.baseline import lp_decay_fit
 from ..specs.assemble import FitProblem, fit_problem
 from ..specs.fitting import FitOptions
 from ..specs.check import check_values, relabel
@@ -83,7 +84,7 @@ def resolve_options(**options) -> FitOptions:
     """The :class:`FitOptions` of ``optocell fit`` options given as keywords (names or keys
     with units, e.g. ``resolve_options(pattern="disc", area_um2=500, lp_um=2.65)``)."""
     given, decay = base_values(options)
-    return fit_problem(RunSpec.resolve("batch", given), decay).options
+    return fit_problem(RunSpec.resolve("batch", given), decay, lp_decay_fit).options
 
 
 def options_for_conditions(conditions: list, base: Optional[Mapping] = None, cond_map: Optional[dict] = None) -> dict:
@@ -94,7 +95,7 @@ def options_for_conditions(conditions: list, base: Optional[Mapping] = None, con
     """
     cond_map = cond_map or {}
     given, decay = base_values(base)
-    base_opts = fit_problem(RunSpec.resolve("batch", given), decay).options
+    base_opts = fit_problem(RunSpec.resolve("batch", given), decay, lp_decay_fit).options
     out = {}
     checked = set()
     for c in conditions:  # every condition is checked (its pattern built) before any cell runs
@@ -137,7 +138,7 @@ def _condition_options(name: str, given: dict, decay, over: dict) -> FitOptions:
         decay = None
     kw.update(over)
     try:
-        return fit_problem(RunSpec.resolve("batch", kw), decay).options
+        return fit_problem(RunSpec.resolve("batch", kw), decay, lp_decay_fit).options
     except InputError as exc:
         field = str(exc).partition(": ")[0]
         o = T.lookup(field)

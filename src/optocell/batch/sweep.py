@@ -19,7 +19,7 @@ Options: every option of ``optocell simulate`` (the rows of
 :data:`optocell.specs.table.OPTIONS` marked ``runs``, with their defaults), under its short name (``area``,
 ``lp``, ``sigma_back``, ``sigma0``, ``t_act``, ``mesh_size``, ``bond_spacing``, ...) or its
 config key with the unit (``area_um2``, ``lp_um``, ``sigma_back_kPa``, ``sigma0_kPa``,
-``d_um``, ...), plus ``preset`` (``optocell.fit.presets``). Resolution: defaults < preset <
+``d_um``, ...), plus ``preset`` (``optocell.presets``). Resolution: defaults < preset <
 ``[base]`` < the run's own values. A run that sets ``pattern`` but not ``motor`` uses that
 pattern's default motor. Not available in sweeps: ``fields``, ``fields_every``.
 

@@ -30,7 +30,7 @@ def synthetic_cells(n_cells: int = 4, conditions=("control",), seed: int = 0, pa
     from ..system import build_system
     from ..timecourse import Protocol, simulate
 
-    from ..fit import presets
+    from .. import presets
 
     lp_um = presets.get("disc500")["lp_um"] if lp_um is None else lp_um
     base = profile or DoubleSigmoid(1.2, 46.0, 291.0, 13.0, 42.0)  # Table 3, Disc 500 µm²

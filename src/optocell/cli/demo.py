@@ -77,7 +77,7 @@ def static_step(out, h, say) -> dict:
 
 def time_course_step(out, h, say):
     """2. The paper's Disc 1000 µm² time course → ``(report, time course, system, preset, profile)``."""
-    from ..fit import presets
+    from .. import presets
     from ..io.atomic import write_csv, write_json
     from ..plot.timecourse import energy_figure
     from ..specs.assemble import build_run

@@ -6,7 +6,7 @@ stress profile (Tables 3-4) with the full forward model (built once). With --sel
 {elastic, kelvin-voigt, maxwell} × {rectangular, exponential, double-sigmoid} combination is
 fitted and ranked by AIC (Fig. 4); the viscous fluid is excluded (no steady state).
 
---preset NAME (Tables 2-4, see ``optocell.fit.presets``) sets pattern, area, l_p, motor, model
+--preset NAME (Tables 2-4, see ``optocell.presets``) sets pattern, area, l_p, motor, model
 and profile (explicit options win) and adds the preset's PA parameters as a starting point.
 
 Outputs in --out DIR (written only after everything succeeded, each file atomically):
@@ -57,15 +57,17 @@ def run(args) -> int:
 
 
 def _run(args, spec, out, figures) -> int:
+    from ..fit.baseline import lp_decay_fit
+    from ..fit.columns import ReadOptions
     from ..fit.data import read_curve
     from ..fit.run import fit_one
     from ..io.provenance import software_versions
     from ..specs.assemble import fit_problem
 
-    problem = fit_problem(spec)
+    problem = fit_problem(spec, fit_decay=lp_decay_fit)  # l_p resolved once, here
     opts, decay = problem.options, problem.lp.decay
     curve = read_curve(args.data, pa_time_s=_pa_time(opts), condition=spec.fit.condition,
-                       options=problem.read_options())
+                       options=ReadOptions(**problem.read_fields()))
     problem.require_lp()
     bar = _progress(spec, opts)
     from ..fit.photoactivation import system_trace
@@ -197,7 +199,7 @@ def _write_outputs(spec, opts, data_file, curve, fit, selection, decay, versions
                    fig_kw=None) -> list:
     """Build every output in memory first (``job``: the figures, being drawn meanwhile), then
     publish the folder as a whole."""
-    from ..fit import presets
+    from .. import presets
     from ..fit.outputs import fit_columns, fit_document, headline, write_fit_outputs
     from ..io.atomic import staged_dir
 

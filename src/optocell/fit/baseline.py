@@ -108,6 +108,18 @@ def read_decay_profile(path) -> tuple[np.ndarray, np.ndarray]:
     return d[keep], u[keep]
 
 
+def lp_decay_fit(values, decay=None) -> DecayFit:
+    """The l_p fit of a run's displacement decay profile: ``decay`` (a ``(distance_um,
+    displacement_um)`` pair) or else the file ``values["decay"]``; a disc (``values["pattern"]``)
+    uses the Bessel profile with the radius of its area ``values["area"]`` [µm²]. What
+    :func:`optocell.specs.lp.resolve_lp` calls for a decay profile."""
+    if decay is None:
+        decay = read_decay_profile(values["decay"])
+    pattern = values["pattern"]
+    radius = math.sqrt(float(values["area"]) / math.pi) if pattern == "disc" else None
+    return fit_lp_from_decay(decay[0], decay[1], pattern=pattern, radius_um=radius)
+
+
 def fit_lp_from_decay(distance_um, displacement_um, pattern: str = "disc", radius_um: Optional[float] = None,
                       method=None, sigma=None, lp_bounds_um: Optional[tuple] = None) -> DecayFit:
     """Fit l_p to a displacement decay profile (Fig. S1a-b): the one l_p fitter.

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-from ..fit import presets
+from .. import presets
 from ..params import Model
 from .base import SectionResult
 from .rows import Expect, judge

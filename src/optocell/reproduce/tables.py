@@ -1,6 +1,6 @@
 """Tables 2-4: baseline U_s and the PA time course of every column, σ_max from Eq. 34.
 
-Every column is the paper preset of the same name (:mod:`optocell.fit.presets`: Kelvin-Voigt,
+Every column is the paper preset of the same name (:mod:`optocell.presets`: Kelvin-Voigt,
 double sigmoid, motor σ_yy on discs and Eq. 31 on the hazard, t = -300..1000 s, dt = 1 s), i.e.
 exactly what ``optocell simulate --preset NAME`` computes, on the default mesh with the reduced
 model. The paper prints no U_s for these columns (the curves are in the main text), so baseline,
@@ -14,7 +14,7 @@ of the printed σ0 can explain it (σ_max scales with σ0: σ0 ± 0.05 kPa gives
 
 from __future__ import annotations
 
-from ..fit import presets
+from .. import presets
 from ..params import Model
 from ..patterns import disc, hazard
 from ..system import build_system

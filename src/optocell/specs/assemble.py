@@ -78,9 +78,9 @@ class FitProblem:
     def start(self) -> Optional[dict]:
         return self.options.start_dict
 
-    def read_options(self):
-        """How the curve files are read (:class:`optocell.fit.columns.ReadOptions`)."""
-        return self.options.read_options()
+    def read_fields(self) -> dict:
+        """How the curve files are read: the fields of :class:`optocell.fit.columns.ReadOptions`."""
+        return dict(self.options.read)
 
     def require_lp(self, condition: Optional[str] = None) -> None:
         """l_p must be known: the baseline energy alone cannot fix both l_p and σ_back."""
@@ -125,14 +125,14 @@ def fit_values(opts) -> dict:
     return v
 
 
-def fit_problem(run, decay=None) -> FitProblem:
+def fit_problem(run, decay=None, fit_decay=None) -> FitProblem:
     """The :class:`FitProblem` of a resolved ``fit``/``batch`` :class:`~optocell.specs.RunSpec`.
 
     ``decay``: a ``(distance_um, displacement_um)`` pair to fit l_p from (default: the run's
-    ``decay`` file, if any).
+    ``decay`` file, if any), fitted by ``fit_decay`` (see :func:`~optocell.specs.lp.resolve_lp`).
     """
     v = run.values()
-    lp = resolve_lp(v, run.origin("lp"), decay, run.preset)
+    lp = resolve_lp(v, run.origin("lp"), decay, run.preset, fit_decay)
     return FitProblem(options_record(run, lp), lp)
 
 
@@ -140,7 +140,7 @@ def fit_problem(run, decay=None) -> FitProblem:
 _FIELD_NAMES = {"dt_max_s": "dt"}
 
 
-def fit_options_from(values: Mapping, command: str = "batch", decay=None) -> FitOptions:
+def fit_options_from(values: Mapping, command: str = "batch", decay=None, fit_decay=None) -> FitOptions:
     """The :class:`FitOptions` record of :func:`fit_problem` from ``{name or key: value}`` (e.g. ``{"area_um2": 500, "lp_um": 2.65}``)."""
     from .check import check_values
     from .spec import RunSpec
@@ -150,4 +150,4 @@ def fit_options_from(values: Mapping, command: str = "batch", decay=None) -> Fit
             not hasattr(vals["decay"], "__fspath__"):
         decay = vals.pop("decay")
     given = check_values({k: v for k, v in vals.items() if v is not None}, command)
-    return fit_problem(RunSpec.resolve(command, given), decay).options
+    return fit_problem(RunSpec.resolve(command, given), decay, fit_decay).options

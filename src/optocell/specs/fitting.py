@@ -4,9 +4,9 @@ One record for ``fit``, every condition of a ``batch`` and the library (built by
 :func:`optocell.specs.assemble.fit_problem`, l_p by :func:`optocell.specs.lp.resolve_lp`):
 defaults < preset < explicit values (the preset rule of :mod:`optocell.specs.spec`), then
 
-* motor unset → the pattern's own (:func:`optocell.fit.presets.default_motor`: ``y`` for
+* motor unset → the pattern's own (:func:`optocell.presets.default_motor`: ``y`` for
   discs and donuts, ``default`` = Eq. 31 for the hazard);
-* the law and profile must be fittable (:func:`optocell.fit.photoactivation.check_law`);
+* the law and profile must be fittable (:func:`fit_law`, :func:`fit_profile`);
 * the preset's PA parameters are the starting point when its profile is the one fitted.
 """
 
@@ -17,9 +17,10 @@ import json
 from dataclasses import dataclass
 from typing import Mapping, Optional
 
+from ..errors import InputError
 from . import table as T
 
-__all__ = ["FitOptions", "options_record", "pattern_options", "RESULT_VERSION",
+__all__ = ["FitOptions", "options_record", "fit_law", "fit_profile", "pattern_options", "RESULT_VERSION",
            "SYSTEM_NAMES", "READ_NAMES", "PATTERN_OPTIONS", "START_KEYS"]
 
 #: bump when the per-cell result layout or the fit procedure of the batch changes
@@ -71,7 +72,7 @@ class FitOptions:
     pulse_onsets_s: Optional[tuple] = None  #: a pulse train's onsets [s] (one shared profile)
     drift: str = _D["baseline_drift"]  #: baseline drift model: none or linear
     select: bool = _D["select"]  #: also fit and rank every (law, profile) combination
-    read: tuple = ()  #: ((ReadOptions field, value), ...) how the data files are read
+    read: tuple = ()  #: ((optocell.fit.columns.ReadOptions field, value), ...) how the data files are read
 
     def to_dict(self) -> dict:
         d = {k: getattr(self, k) for k in self.__dataclass_fields__}
@@ -94,12 +95,6 @@ class FitOptions:
         if kw.get("pulse_onsets_s") is not None:
             kw["pulse_onsets_s"] = tuple(kw["pulse_onsets_s"])
         return cls(**kw)
-
-    def read_options(self):
-        """The :class:`~optocell.fit.columns.ReadOptions` of these options."""
-        from ..fit.columns import ReadOptions
-
-        return ReadOptions(**dict(self.read))
 
     @property
     def start_dict(self) -> Optional[dict]:
@@ -146,8 +141,7 @@ def pattern_options(v: dict) -> Optional[tuple]:
 
 def options_record(run, lp) -> FitOptions:
     """The record of a resolved run with its resolved l_p (``lp``: an :class:`~optocell.specs.lp.LpChoice`)."""
-    from ..fit import presets
-    from ..fit.photoactivation import check_law, check_profile
+    from .. import presets
     from .build import parse_onsets
 
     v = run.values()
@@ -155,23 +149,51 @@ def options_record(run, lp) -> FitOptions:
     motor = v["motor"] if v["motor"] is not None else presets.default_motor(pat)
     if v["motor"] is None and (v.get("pattern_file") or v.get("pattern_image")):
         motor = "default"  # the file's own default motor (isotropic unless the file says otherwise)
-    prof = check_profile(v["profile"])
+    prof = fit_profile(v["profile"])
     start = None
     if run.preset:
         pre = presets.get(run.preset)
         if pre["profile"] == prof:
             start = tuple((k, float(pre[k])) for k in START_KEYS)
     opts = FitOptions(pattern=pat, area_um2=float(v["area"]), lp_um=lp.lp_um, lp_stderr_um=lp.stderr_um,
-                      lp_source=lp.source, motor=motor, model=check_law(v["model"]), profile=prof,
+                      lp_source=lp.source, motor=motor, model=fit_law(v["model"]), profile=prof,
                       pa_time_s=v["pa_time"], mesh_size_um=v["mesh_size"], dt_max_s=float(v["dt"]),
                       free_background=bool(v["free_background"]), absolute_sigma=bool(v["absolute_sigma"]),
                       start=start, pattern_options=pattern_options(v), pa_motor=v.get("pa_motor"),
                       system=_system_values(v), pulse_onsets_s=parse_onsets(v.get("pulse_onsets")),
                       drift=str(v.get("baseline_drift") or "none"), select=bool(v.get("select")),
                       read=tuple((f, v[n]) for n, f in READ_NAMES if v.get(n) is not None))
-    if opts.read:
-        opts.read_options()  # check the units and the frame interval now, naming the option
     return opts
+
+
+# The names a fit accepts, from the core's law and profile objects (the specs do not import the fit
+# layer; optocell.fit.photoactivation.check_law/check_profile say the same for the library's fits).
+def fit_law(name: str) -> str:
+    """The canonical name of a fittable law (aliases of :mod:`optocell.laws`); a law whose class
+    sets ``fit_excluded`` (the viscous fluid) or an unknown name → InputError naming ``model``."""
+    from ..laws import LAW_CLASSES, canonical_law
+
+    try:
+        key = canonical_law(name)
+    except InputError:
+        fittable = sorted(n for n, c in LAW_CLASSES.items() if not c.fit_excluded)
+        raise InputError(f"model: unknown model {name!r}; choose one of {', '.join(fittable)}") from None
+    if LAW_CLASSES[key].fit_excluded:
+        raise InputError(f"model: {key} cannot be fitted; excluded: {LAW_CLASSES[key].fit_excluded}")
+    return key
+
+
+def fit_profile(name: str) -> str:
+    """The canonical name of a fittable PA profile (:data:`optocell.activation.PROFILE_NAMES`)."""
+    from ..activation import PROFILE_NAMES, canonical_profile
+
+    try:
+        key = canonical_profile(name)
+    except InputError:
+        key = None
+    if key not in PROFILE_NAMES:
+        raise InputError(f"profile: unknown PA profile {name!r}; choose one of {', '.join(PROFILE_NAMES)}")
+    return key
 
 
 def _system_values(v: Mapping) -> tuple:

@@ -8,7 +8,6 @@ only). The table row is the one default (4 µm, as :class:`optocell.params.Model
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Mapping, Optional
 
@@ -44,28 +43,29 @@ def series_lp_um(values: Optional[Mapping] = None) -> float:
     return float(build_model(v).penetration_length)
 
 
-def resolve_lp(v: Mapping, origin: str = "given", decay=None, preset: Optional[str] = None) -> LpChoice:
+def resolve_lp(v: Mapping, origin: str = "given", decay=None, preset: Optional[str] = None,
+               fit_decay=None) -> LpChoice:
     """The l_p of resolved values ``v`` (``v["lp"]``: a number, ``"series"`` or None; ``origin``:
-    where it came from, see :meth:`RunSpec.origin`; ``decay``: a ``(distance_um, displacement_um)``
-    pair, else ``v["decay"]``, a decay-profile file, is read)."""
+    where it came from, see :meth:`RunSpec.origin`; ``preset``: the preset's name).
+
+    A displacement decay profile (``decay``: a ``(distance_um, displacement_um)`` pair, or the
+    file ``v["decay"]``) is fitted by ``fit_decay(v, decay)`` → a decay fit with ``lp_um``,
+    ``lp_stderr_um`` and ``method`` (:func:`optocell.fit.baseline.lp_decay_fit`: the fit layer's,
+    passed in because the specs do not import it).
+    """
     lp = v.get("lp")
     explicit = origin in ("given", "config")
-    if explicit and lp is not None and (decay is not None or v.get("decay")):
+    has_decay = decay is not None or bool(v.get("decay"))
+    if explicit and lp is not None and has_decay:
         raise InputError("lp: give either an l_p or a decay profile (decay), not both")
-    if decay is None and v.get("decay"):
-        from ..fit.baseline import read_decay_profile
-
-        decay = read_decay_profile(v["decay"])
-    if lp == "series" and (explicit or decay is None):
+    if lp == "series" and (explicit or not has_decay):
         return LpChoice(series_lp_um(v), None, SERIES_SOURCE)
     if explicit and lp is not None:
         return LpChoice(float(lp), None, "given")
-    if decay is not None:
-        from ..fit.baseline import fit_lp_from_decay
-
-        pattern, area = v["pattern"], float(v["area"])
-        radius = math.sqrt(area / math.pi) if pattern == "disc" else None
-        fit = fit_lp_from_decay(decay[0], decay[1], pattern=pattern, radius_um=radius)
+    if has_decay:
+        if fit_decay is None:
+            raise TypeError("resolve_lp: a decay profile needs fit_decay (optocell.fit.baseline.lp_decay_fit)")
+        fit = fit_decay(v, decay)
         return LpChoice(fit.lp_um, fit.lp_stderr_um, f"decay profile ({fit.method})", fit)
     if lp is not None:
         return LpChoice(float(lp), None, f"preset {preset}" if origin == "preset" and preset else "given")

@@ -170,7 +170,7 @@ class RunSpec:
 
     @classmethod
     def from_preset(cls, name: str, command: str = "simulate", **given) -> "RunSpec":
-        """A paper preset (:mod:`optocell.fit.presets`) with optional overrides ``{name: value}``.
+        """A paper preset (:mod:`optocell.presets`) with optional overrides ``{name: value}``.
 
         >>> RunSpec.from_preset("disc500").geometry.area
         500.0
@@ -216,7 +216,7 @@ def preset_values(name: str, command: str, pattern: Optional[str] = None) -> dic
     >>> "area" in v, v["lp"]
     (False, 2.65)
     """
-    from ..fit import presets
+    from .. import presets
 
     p = presets.get(name)
     out = {}

@@ -262,7 +262,7 @@ def _convert(o: Option, value, text: bool):
 
         return canonical_profile(value)
     if t == "preset":
-        from ..fit import presets
+        from .. import presets
 
         return presets.canonical_name(value)
     if t == "pattern":
@@ -474,7 +474,7 @@ OPTIONS = [
     Option("note", "--note", "note", "str", None, None, "free-text note kept with the inputs of the results", SIM, "output"),
     # resolution inputs and fitting
     Option("preset", "--preset", "preset", "preset", None, None,
-           "paper parameter set (Tables 2-4, optocell.fit.presets), e.g. disc1000, hazard, disc-pulse-50ms; "
+           "paper parameter set (Tables 2-4, optocell.presets), e.g. disc1000, hazard, disc-pulse-50ms; "
            "sets the defaults (and the fit's starting point)", ("simulate", "runs") + FIT, None),
     Option("pa_time", "--pa-time", "pa_time_s", "float", None, "(-inf, inf)",
            "PA onset in the data [s] (default: the file's pa_time_s column, else 0)", FIT + COND + (ENERGY,), "fit",
