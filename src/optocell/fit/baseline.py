@@ -120,25 +120,9 @@ def lp_decay_fit(values, decay=None) -> DecayFit:
     return fit_lp_from_decay(decay[0], decay[1], pattern=pattern, radius_um=radius)
 
 
-def fit_lp_from_decay(distance_um, displacement_um, pattern: str = "disc", radius_um: Optional[float] = None,
-                      method=None, sigma=None, lp_bounds_um: Optional[tuple] = None) -> DecayFit:
-    """Fit l_p to a displacement decay profile (Fig. S1a-b): the one l_p fitter.
-
-    ``method`` defaults to ``"bessel"`` (Eq. 10) for a disc (``radius_um`` required) and to
-    ``"exponential"`` otherwise; it may also be a shape ``f(d_um, lp_um)`` (``analyze decay``'s
-    model profiles). Points beyond the disc centre (d > r0) are dropped. ``sigma``: per-point
-    uncertainties (relative weights); ``lp_bounds_um``: the allowed l_p range.
-    """
-    from scipy.optimize import least_squares
-
-    d = np.asarray(distance_um, dtype=float).ravel()
-    u = np.abs(np.asarray(displacement_um, dtype=float).ravel())
-    if d.shape != u.shape:
-        raise InputError(f"{DISPLACEMENT}: must be as long as {DISTANCE}")
-    if method is None:
-        method = "bessel" if pattern == "disc" else "exponential"
-    if not callable(method) and method not in ("bessel", "exponential"):
-        raise InputError(f"decay method: {method!r}; choose bessel or exponential")
+def _decay_points(d, u, sigma, method, radius_um):
+    """The points a decay fit uses → ``(d, u, weights or None, warnings)``: inside the cell
+    (d ≥ 0), for the Bessel profile up to the disc centre; at least 3 and not all zero."""
     w = None if sigma is None else 1.0 / np.asarray(sigma, dtype=float).ravel()
     warnings = []
     if not np.all(np.isfinite(d)) or not np.all(np.isfinite(u)):
@@ -162,6 +146,29 @@ def fit_lp_from_decay(distance_um, displacement_um, pattern: str = "disc", radiu
         raise InputError(f"decay: need ≥ 3 points of ({DISTANCE}, {DISPLACEMENT}), got {d.size}")
     if not np.any(u > 0):
         raise InputError(f"{DISPLACEMENT}: all zero; no decay to fit")
+    return d, u, w, warnings
+
+
+def fit_lp_from_decay(distance_um, displacement_um, pattern: str = "disc", radius_um: Optional[float] = None,
+                      method=None, sigma=None, lp_bounds_um: Optional[tuple] = None) -> DecayFit:
+    """Fit l_p to a displacement decay profile (Fig. S1a-b): the one l_p fitter.
+
+    ``method`` defaults to ``"bessel"`` (Eq. 10) for a disc (``radius_um`` required) and to
+    ``"exponential"`` otherwise; it may also be a shape ``f(d_um, lp_um)`` (``analyze decay``'s
+    model profiles). Points beyond the disc centre (d > r0) are dropped. ``sigma``: per-point
+    uncertainties (relative weights); ``lp_bounds_um``: the allowed l_p range.
+    """
+    from scipy.optimize import least_squares
+
+    d = np.asarray(distance_um, dtype=float).ravel()
+    u = np.abs(np.asarray(displacement_um, dtype=float).ravel())
+    if d.shape != u.shape:
+        raise InputError(f"{DISPLACEMENT}: must be as long as {DISTANCE}")
+    if method is None:
+        method = "bessel" if pattern == "disc" else "exponential"
+    if not callable(method) and method not in ("bessel", "exponential"):
+        raise InputError(f"decay method: {method!r}; choose bessel or exponential")
+    d, u, w, warnings = _decay_points(d, u, sigma, method, radius_um)
     order = np.argsort(d)
     d, u = d[order], u[order]
     w = np.ones_like(d) if w is None else w[order]
