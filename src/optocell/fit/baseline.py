@@ -30,7 +30,7 @@ from typing import Optional
 
 import numpy as np
 
-from ..errors import InputError, require_positive
+from ..errors import InputError
 from . import stats
 
 log = logging.getLogger(__name__)
@@ -108,25 +108,21 @@ def read_decay_profile(path) -> tuple[np.ndarray, np.ndarray]:
     return d[keep], u[keep]
 
 
-def fit_lp_from_decay(distance_um, displacement_um, pattern: str = "disc", radius_um: Optional[float] = None,
-                      method=None, sigma=None, lp_bounds_um: Optional[tuple] = None) -> DecayFit:
-    """Fit l_p to a displacement decay profile (Fig. S1a-b): the one l_p fitter.
+def lp_decay_fit(values, decay=None) -> DecayFit:
+    """The l_p fit of a run's displacement decay profile: ``decay`` (a ``(distance_um,
+    displacement_um)`` pair) or else the file ``values["decay"]``; a disc (``values["pattern"]``)
+    uses the Bessel profile with the radius of its area ``values["area"]`` [µm²]. What
+    :func:`optocell.specs.lp.resolve_lp` calls for a decay profile."""
+    if decay is None:
+        decay = read_decay_profile(values["decay"])
+    pattern = values["pattern"]
+    radius = math.sqrt(float(values["area"]) / math.pi) if pattern == "disc" else None
+    return fit_lp_from_decay(decay[0], decay[1], pattern=pattern, radius_um=radius)
 
-    ``method`` defaults to ``"bessel"`` (Eq. 10) for a disc (``radius_um`` required) and to
-    ``"exponential"`` otherwise; it may also be a shape ``f(d_um, lp_um)`` (``analyze decay``'s
-    model profiles). Points beyond the disc centre (d > r0) are dropped. ``sigma``: per-point
-    uncertainties (relative weights); ``lp_bounds_um``: the allowed l_p range.
-    """
-    from scipy.optimize import least_squares
 
-    d = np.asarray(distance_um, dtype=float).ravel()
-    u = np.abs(np.asarray(displacement_um, dtype=float).ravel())
-    if d.shape != u.shape:
-        raise InputError(f"{DISPLACEMENT}: must be as long as {DISTANCE}")
-    if method is None:
-        method = "bessel" if pattern == "disc" else "exponential"
-    if not callable(method) and method not in ("bessel", "exponential"):
-        raise InputError(f"decay method: {method!r}; choose bessel or exponential")
+def _decay_points(d, u, sigma, method, radius_um):
+    """The points a decay fit uses → ``(d, u, weights or None, warnings)``: inside the cell
+    (d ≥ 0), for the Bessel profile up to the disc centre; at least 3 and not all zero."""
     w = None if sigma is None else 1.0 / np.asarray(sigma, dtype=float).ravel()
     warnings = []
     if not np.all(np.isfinite(d)) or not np.all(np.isfinite(u)):
@@ -150,6 +146,29 @@ def fit_lp_from_decay(distance_um, displacement_um, pattern: str = "disc", radiu
         raise InputError(f"decay: need ≥ 3 points of ({DISTANCE}, {DISPLACEMENT}), got {d.size}")
     if not np.any(u > 0):
         raise InputError(f"{DISPLACEMENT}: all zero; no decay to fit")
+    return d, u, w, warnings
+
+
+def fit_lp_from_decay(distance_um, displacement_um, pattern: str = "disc", radius_um: Optional[float] = None,
+                      method=None, sigma=None, lp_bounds_um: Optional[tuple] = None) -> DecayFit:
+    """Fit l_p to a displacement decay profile (Fig. S1a-b): the one l_p fitter.
+
+    ``method`` defaults to ``"bessel"`` (Eq. 10) for a disc (``radius_um`` required) and to
+    ``"exponential"`` otherwise; it may also be a shape ``f(d_um, lp_um)`` (``analyze decay``'s
+    model profiles). Points beyond the disc centre (d > r0) are dropped. ``sigma``: per-point
+    uncertainties (relative weights); ``lp_bounds_um``: the allowed l_p range.
+    """
+    from scipy.optimize import least_squares
+
+    d = np.asarray(distance_um, dtype=float).ravel()
+    u = np.abs(np.asarray(displacement_um, dtype=float).ravel())
+    if d.shape != u.shape:
+        raise InputError(f"{DISPLACEMENT}: must be as long as {DISTANCE}")
+    if method is None:
+        method = "bessel" if pattern == "disc" else "exponential"
+    if not callable(method) and method not in ("bessel", "exponential"):
+        raise InputError(f"decay method: {method!r}; choose bessel or exponential")
+    d, u, w, warnings = _decay_points(d, u, sigma, method, radius_um)
     order = np.argsort(d)
     d, u = d[order], u[order]
     w = np.ones_like(d) if w is None else w[order]
@@ -187,19 +206,6 @@ def fit_lp_from_decay(distance_um, displacement_um, pattern: str = "disc", radiu
     return DecayFit(lp_um=float(best.x[1]), lp_stderr_um=float(se[1]), amplitude_um=float(best.x[0]),
                     amplitude_stderr_um=float(se[0]), method=method if isinstance(method, str) else "model", radius_um=radius_um, n_points=n, rss_um2=rss,
                     distance_um=d, displacement_um=u, warnings=tuple(warnings))
-
-
-def resolve_lp(lp_um: Optional[float] = None, decay: Optional[DecayFit] = None) -> tuple[float, Optional[float], str]:
-    """(l_p, its standard error or None, source) from a given value or a decay-profile fit."""
-    if lp_um is not None and decay is not None:
-        raise InputError("lp: give either l_p or a displacement decay profile (decay), not both")
-    if lp_um is not None:
-        return require_positive(lp_um, "lp", "µm"), None, "given"
-    if decay is not None:
-        return decay.lp_um, decay.lp_stderr_um, f"decay profile ({decay.method})"
-    raise InputError("lp: the baseline energy alone cannot fix both l_p and sigma_back (U_s = sigma_back² · "
-                     "U_unit(l_p) for any l_p); give l_p (lp, µm) or a displacement decay profile (decay: a CSV "
-                     f"with {DISTANCE}, {DISPLACEMENT})")
 
 
 # --------------------------------------------------------------------------- background stress
