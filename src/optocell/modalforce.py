@@ -121,8 +121,19 @@ def monomial_set(scale: np.ndarray, theta: float):
     """All α with Π scale_j^α_j ≥ θ (plus 0 and every e_j), degree ≤ MAX_DEGREE, sorted by degree;
     None if there are more than MAX_MONOMIALS.
 
-    With scale_j < 1 the set is downward closed (dropping a factor raises the weight).
+    With scale_j < 1 the set is downward closed (dropping a factor raises the weight). The scales
+    are rounded up and θ down to quarter powers of 2 (a slightly richer set; the bound is computed
+    for whatever set is used), so that the enumeration (milliseconds of Python for a large set)
+    is cached across calls: a warm system with the same protocol reuses it.
     """
+    q = tuple(int(math.ceil(4.0 * math.log2(x))) if x > 0 else -4096 for x in np.asarray(scale, dtype=float))
+    return _monomial_set(q, int(math.floor(4.0 * math.log2(theta))))
+
+
+@lru_cache(maxsize=1024)
+def _monomial_set(q_scale: tuple, q_theta: int):
+    scale = [2.0 ** (e / 4.0) for e in q_scale]
+    theta = 2.0 ** (q_theta / 4.0)
     d = len(scale)
     active = [j for j in range(d) if scale[j] >= theta]  # the others enter only as e_j
     found = []
@@ -154,7 +165,7 @@ def monomial_set(scale: np.ndarray, theta: float):
     return tuple(sorted(out, key=lambda a: (sum(a), tuple(-x for x in a))))
 
 
-@lru_cache(maxsize=64)
+@lru_cache(maxsize=1024)
 def structure(S: tuple) -> _Structure:
     """Pairs (β, γ) with β + γ = α ∈ S, |γ| even, and their coefficients (cached by S)."""
     index = {a: i for i, a in enumerate(S)}
@@ -360,10 +371,13 @@ def _sums(Ws, bq, w, st, pts_list, cutoff=np.inf):
 def _moments(a1, delta, Wr, bq, w, rtol):
     """One certified series for the core steps (``delta`` (n, r-1)); None if it cannot be
     certified cheaply. Returns (values, bound, exactly summed points, |S|) for those steps."""
-    s = np.abs(delta).max(axis=0)
+    lo, hi = delta.min(axis=0), delta.max(axis=0)
+    kappa = 0.5 * (lo + hi)  # centre the box of δ: expand around e_1 + Σ κ_j e_{j+1}, |ξ| ≤ 1 still
+    delta = delta - kappa
+    s = 0.5 * (hi - lo)
     keep = s > 0
     s = s[keep]
-    Ws = np.vstack([Wr[:1], Wr[1:][keep] * s[:, None]])
+    Ws = np.vstack([Wr[:1] + kappa @ Wr[1:], Wr[1:][keep] * s[:, None]])
     plan = _plan(Ws, bq, w, rtol, a1.size)
     if plan is None:
         return None
