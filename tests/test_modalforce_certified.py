@@ -123,3 +123,21 @@ def test_zero_background_passes_through_zero_and_stays_exact(systems):
             err, info, F, exact = _check(systems[motor], law, sigma_back=0.0)
             _assert_certified(err, info, (motor, law, 0.0))
             assert F[0] == exact[0] == 0.0  # before PA, no stress at all
+
+
+def test_truncated_sum_bound_holds_and_drops_directions():
+    """F in the leading directions only: the Cauchy–Schwarz bound on the dropped tail holds at
+    every step, and with fast-decaying directions it lets several of them go."""
+    rng = np.random.default_rng(5)
+    r, nq, n = 8, 400, 60
+    B = rng.normal(size=(r, 2 * nq))
+    w = rng.uniform(0.1, 1.0, nq)
+    a = rng.normal(size=(n, r)) * (10.0 ** (-2.0 * np.arange(r)))  # 1, 1e-2, ..., 1e-14
+    exact = mf.exact_sum(a, B, w)
+    vals, bound, k = mf.truncated_sum(a, B, w, 1e-9 * float(exact.max()))
+    assert 1 <= k < r - 2  # the tail below the budget is dropped
+    assert np.all(np.abs(vals - exact) <= bound)
+    assert float(bound.max()) <= 1.01e-9 * float(exact.max())  # budget + the round-off term
+    # a budget of zero keeps every direction (and is then exact up to round-off)
+    vals0, bound0, k0 = mf.truncated_sum(a, B, w, 0.0)
+    assert k0 == r and np.all(np.abs(vals0 - exact) <= bound0 + 1e-15 * exact)

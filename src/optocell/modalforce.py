@@ -86,6 +86,37 @@ def exact_sum(a: np.ndarray, B: np.ndarray, w: np.ndarray, chunk: int = 64) -> n
     return vals
 
 
+def truncated_sum(a: np.ndarray, B: np.ndarray, w: np.ndarray, budget: float, chunk: int = 64):
+    """:func:`exact_sum` over the leading directions only, with a computed bound per step.
+
+    F is a seminorm of the state, so |F(a) - F(a_{<k})| ≤ F(a_{≥k}) ≤ sqrt(Σ w) · sqrt(Σ_q w_q
+    |u_q(a_{≥k})|²) (Cauchy–Schwarz on the quadrature) = sqrt(Σ w · a_{≥k}ᵀ G a_{≥k}) with the
+    Gram matrix G = B diag(w, w) Bᵀ of the directions (rows of ``B`` in SVD order, so the tail is
+    small at every step). The smallest k whose bound stays ≤ ``budget`` at every step is used;
+    the floating-point error of the Gram form (γ_n |a|ᵀ|B| W |B|ᵀ|a|) and of the sums
+    (γ_n Σ|terms|) is added.
+
+    Returns (values, bound per step, k).
+    """
+    r, nq = B.shape[0], w.size
+    w2 = np.concatenate([w, w])
+    G = (B * w2) @ B.T
+    Gabs = (np.abs(B) * w2) @ np.abs(B).T
+    area = float(w.sum())
+    fp = 4.0 * (2 * nq + r) * EPS
+    aa = np.abs(a)
+    k, bound = r, np.zeros(a.shape[0])
+    for j in range(r - 1, 0, -1):  # drop directions from the end while the bound holds
+        t, ta = a[:, j:], aa[:, j:]
+        q = np.maximum(((t @ G[j:, j:]) * t).sum(axis=1), 0.0) + fp * ((ta @ Gabs[j:, j:]) * ta).sum(axis=1)
+        bj = np.sqrt(area * q)
+        if float(bj.max()) > budget:
+            break
+        k, bound = j, bj
+    vals = exact_sum(a[:, :k], np.ascontiguousarray(B[:k]), w, chunk)
+    return vals, bound + 4.0 * (2 * k + nq) * EPS * np.abs(vals), k
+
+
 @dataclass(frozen=True)
 class _Structure:
     """Monomial set S (downward closed) and the (β, γ) pairs that build each coefficient."""
@@ -436,9 +467,10 @@ def certified_sum(a: np.ndarray, Wr: np.ndarray, bq: np.ndarray, w: np.ndarray, 
         if res is None:
             continue
         sv, bound, bad, n_mono = res
-        if bad.size:
+        if bad.size:  # the points the series cannot certify: summed in the leading directions
             cols = np.concatenate([bad, bad + nq])
-            sv = sv + exact_sum(ac, Wr @ bq[cols].T, w[bad], chunk)
+            ev, eb, _ = truncated_sum(ac, Wr @ bq[cols].T, w[bad], 0.125 * rtol * float(np.max(sv)), chunk)
+            sv, bound = sv + ev, bound + eb
         vals = np.empty(n)
         vals[core] = sv
         if nc < n:
