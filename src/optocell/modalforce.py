@@ -7,8 +7,9 @@ make it cheap without losing accuracy:
 * positive homogeneity, F(λ a) = |λ| F(a): with the trajectory in SVD coordinates a(t) (the first
   direction carrying almost all of it), F(t) = |a_1(t)| F(e_1 + δ(t)) with δ_j = a_{j+1}/a_1;
 * the directions hardly spread (max |δ_j| ≈ 1e-2, 2e-3, 1e-4, ... for the listing protocol), so
-  per point, with x = u_q(e_1), x̂ = x/|x|, n̂ = x̂ rotated by 90°, and ξ_j = δ_j / s_j (|ξ_j| ≤ 1,
-  s_j = max over the trajectory of |δ_j|),
+  per point, with the box of δ centred (κ_j the middle of δ_j's range, s_j its half-width, so
+  ξ_j = (δ_j - κ_j) / s_j has |ξ_j| ≤ 1: a one-signed PA response halves the radius), x = u_q(e_1
+  + Σ κ_j e_{j+1}), x̂ = x/|x|, n̂ = x̂ rotated by 90°,
 
       |u_q| / |a_1| = |x| h(P, G),  h(P, G) = sqrt((1 + P)² + G²) = Σ_{i,k} C_ik P^i G^{2k},
 
@@ -27,26 +28,41 @@ p̄ = Σ|b_j| < 1 and y = Σ|g_j| / (1 - p̄) < 1, with the closed form
 For |ξ_j| ≤ 1 every dropped monomial is bounded by its majorant coefficient (absolute convergence
 allows the rearrangement), so the truncation error of point q is at most h̄_q minus the majorant of
 the kept monomials. Points whose bound is too large (e.g. near a zero of u, where |v|/|x| is
-large) are summed exactly at every step, as are steps whose direction is not in the certified box
-(near-zero states, sign changes of a_1, strongly rotating trajectories). If the certified bound
-cannot be brought below the tolerance at a reasonable cost, the caller evaluates exactly.
-Floating-point error of the sums is added to the bound (γ_n Σ|terms|).
+large) are summed at every step in the leading SVD directions only (:func:`truncated_sum`: F is
+a seminorm, so dropping the tail a_{≥k} costs at most F(a_{≥k}) ≤ sqrt(Σw · a_{≥k}ᵀ G a_{≥k}),
+G their Gram matrix), as are steps whose direction is not in the certified box (near-zero
+states, sign changes of a_1, strongly rotating trajectories). If the certified bound cannot be
+brought below the tolerance at a reasonable cost, the caller evaluates exactly. Floating-point
+error of the sums is added to the bound (γ_n Σ|terms|).
 
 Cost: the monomial set S (a threshold on Π scale_j^α_j) is chosen on a sample of the points, so
 a hopeless case costs a sample, not a pass; the moments are then summed block by block of points
 (the fields of the SVD directions are formed per block from Φ, nothing of size r × 2 n_q is kept).
 Everything is deterministic: same inputs, same monomial set, bit-identical outputs.
 
-Where it applies (measured on the listing protocol, disc 1000 µm², default mesh, one BLAS
-thread; see also tests/test_core_modalforce.py):
+Where it applies (listing protocol, 1301 steps, disc 1000 µm², default mesh, 9678 points, one
+BLAS thread; CPU ms of the whole ``simulate`` with F_tot on the loaded 2-core EPYC, 1.0-1.3 ms of
+it without F_tot; see tests/test_core_modalforce.py, tests/test_modalforce_certified.py):
 
-* Kelvin-Voigt, global PA, isotropic motor: no point summed exactly, 54 → ~4.8 ms per simulate;
+* Kelvin-Voigt, global PA, isotropic motor: no point summed exactly, 26 monomials, 9.4-10.4 ms
+  (unchanged);
 * Kelvin-Voigt, global PA, ``y`` motor: its field vanishes along the x axis, where |v|/|x| is
-  large; ~27 % of the points are summed exactly, 58 → ~36 ms;
-* elastic law with local PA (two load fields, rank 2): 57 → ~8 ms;
+  large; 22 % of the points (27 % before the centred box) are summed exactly in 11 of 15
+  directions, 109 monomials; 56-60 ms (58-70 before, same runs);
+* Kelvin-Voigt, hazard: 107 monomials, no exact point; 41-48 ms (50-54 before);
+* the elastic law with global PA is rank 1 (one pass); with local PA (two load fields): series;
 * the fluids (Maxwell, viscous; their run-in from rest turns the direction by 10-80 %) and
-  Kelvin-Voigt with local PA (~14 %) spread too far for one expansion: summed exactly, as before
-  (the failed plan costs a sample of the points, ≤ ~3 ms).
+  Kelvin-Voigt with local PA on the default mesh (the PA half turns it by 11 %) spread too far
+  for one expansion: summed exactly, as before (~110-180 ms).
+
+Why not 5 ms (issue 22): at the certified 1e-10 the expansion needs degree ~8-10 in several
+directions for the points whose relative spread ρ is 0.03-0.1 (22 % of the y motor's points,
+109-220 monomials); the moments cost |S| × |γ| products per point, so such a pass costs as much
+as summing those points exactly (measured: clusters of points by ρ, each with its own monomial
+set, and windows of steps with their own SVD directions certify every case here, the fluids and
+the half cell included, with bounds of 1e-11 and errors of 1e-12, but are 1-6× slower than this
+code or the exact sum). What would reach it: the moments precomputed once per system in a
+fixed basis (per-call cost then ~|S| × n_steps, ~1-2 ms even for 700 monomials); not done.
 """
 
 from __future__ import annotations
