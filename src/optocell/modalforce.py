@@ -30,8 +30,8 @@ allows the rearrangement), so the truncation error of point q is at most h̄_q m
 the kept monomials. Points whose bound is too large (e.g. near a zero of u, where |v|/|x| is
 large) are summed at every step in the leading SVD directions only (:func:`truncated_sum`: F is
 a seminorm, so dropping the tail a_{≥k} costs at most F(a_{≥k}) ≤ sqrt(Σw · a_{≥k}ᵀ G a_{≥k}),
-G their Gram matrix), as are steps whose direction is not in the certified box (near-zero
-states, sign changes of a_1, strongly rotating trajectories). If the certified bound cannot be
+G their Gram matrix); steps whose direction is not in the certified box (near-zero states, sign
+changes of a_1, strongly rotating trajectories) are summed exactly. If the certified bound cannot be
 brought below the tolerance at a reasonable cost, the caller evaluates exactly. Floating-point
 error of the sums is added to the bound (γ_n Σ|terms|).
 
