@@ -7,8 +7,9 @@ make it cheap without losing accuracy:
 * positive homogeneity, F(λ a) = |λ| F(a): with the trajectory in SVD coordinates a(t) (the first
   direction carrying almost all of it), F(t) = |a_1(t)| F(e_1 + δ(t)) with δ_j = a_{j+1}/a_1;
 * the directions hardly spread (max |δ_j| ≈ 1e-2, 2e-3, 1e-4, ... for the listing protocol), so
-  per point, with x = u_q(e_1), x̂ = x/|x|, n̂ = x̂ rotated by 90°, and ξ_j = δ_j / s_j (|ξ_j| ≤ 1,
-  s_j = max over the trajectory of |δ_j|),
+  per point, with the box of δ centred (κ_j the middle of δ_j's range, s_j its half-width, so
+  ξ_j = (δ_j - κ_j) / s_j has |ξ_j| ≤ 1: a one-signed PA response halves the radius), x = u_q(e_1
+  + Σ κ_j e_{j+1}), x̂ = x/|x|, n̂ = x̂ rotated by 90°,
 
       |u_q| / |a_1| = |x| h(P, G),  h(P, G) = sqrt((1 + P)² + G²) = Σ_{i,k} C_ik P^i G^{2k},
 
@@ -27,26 +28,41 @@ p̄ = Σ|b_j| < 1 and y = Σ|g_j| / (1 - p̄) < 1, with the closed form
 For |ξ_j| ≤ 1 every dropped monomial is bounded by its majorant coefficient (absolute convergence
 allows the rearrangement), so the truncation error of point q is at most h̄_q minus the majorant of
 the kept monomials. Points whose bound is too large (e.g. near a zero of u, where |v|/|x| is
-large) are summed exactly at every step, as are steps whose direction is not in the certified box
-(near-zero states, sign changes of a_1, strongly rotating trajectories). If the certified bound
-cannot be brought below the tolerance at a reasonable cost, the caller evaluates exactly.
-Floating-point error of the sums is added to the bound (γ_n Σ|terms|).
+large) are summed at every step in the leading SVD directions only (:func:`truncated_sum`: F is
+a seminorm, so dropping the tail a_{≥k} costs at most F(a_{≥k}) ≤ sqrt(Σw · a_{≥k}ᵀ G a_{≥k}),
+G their Gram matrix); steps whose direction is not in the certified box (near-zero states, sign
+changes of a_1, strongly rotating trajectories) are summed exactly. If the certified bound cannot be
+brought below the tolerance at a reasonable cost, the caller evaluates exactly. Floating-point
+error of the sums is added to the bound (γ_n Σ|terms|).
 
 Cost: the monomial set S (a threshold on Π scale_j^α_j) is chosen on a sample of the points, so
 a hopeless case costs a sample, not a pass; the moments are then summed block by block of points
 (the fields of the SVD directions are formed per block from Φ, nothing of size r × 2 n_q is kept).
 Everything is deterministic: same inputs, same monomial set, bit-identical outputs.
 
-Where it applies (measured on the listing protocol, disc 1000 µm², default mesh, one BLAS
-thread; see also tests/test_core_modalforce.py):
+Where it applies (listing protocol, 1301 steps, disc 1000 µm², default mesh, 9678 points, one
+BLAS thread; CPU ms of the whole ``simulate`` with F_tot on the loaded 2-core EPYC, 1.0-1.3 ms of
+it without F_tot; see tests/test_core_modalforce.py, tests/test_modalforce_certified.py):
 
-* Kelvin-Voigt, global PA, isotropic motor: no point summed exactly, 54 → ~4.8 ms per simulate;
+* Kelvin-Voigt, global PA, isotropic motor: no point summed exactly, 26 monomials, 9.4-10.4 ms
+  (unchanged);
 * Kelvin-Voigt, global PA, ``y`` motor: its field vanishes along the x axis, where |v|/|x| is
-  large; ~27 % of the points are summed exactly, 58 → ~36 ms;
-* elastic law with local PA (two load fields, rank 2): 57 → ~8 ms;
+  large; 22 % of the points (27 % before the centred box) are summed exactly in 11 of 15
+  directions, 109 monomials; 56-60 ms (58-70 before, same runs);
+* Kelvin-Voigt, hazard: 107 monomials, no exact point; 41-48 ms (50-54 before);
+* the elastic law with global PA is rank 1 (one pass); with local PA (two load fields): series;
 * the fluids (Maxwell, viscous; their run-in from rest turns the direction by 10-80 %) and
-  Kelvin-Voigt with local PA (~14 %) spread too far for one expansion: summed exactly, as before
-  (the failed plan costs a sample of the points, ≤ ~3 ms).
+  Kelvin-Voigt with local PA on the default mesh (the PA half turns it by 11 %) spread too far
+  for one expansion: summed exactly, as before (~110-180 ms).
+
+Why not 5 ms (issue 22): at the certified 1e-10 the expansion needs degree ~8-10 in several
+directions for the points whose relative spread ρ is 0.03-0.1 (22 % of the y motor's points,
+109-220 monomials); the moments cost |S| × |γ| products per point, so such a pass costs as much
+as summing those points exactly (measured: clusters of points by ρ, each with its own monomial
+set, and windows of steps with their own SVD directions certify every case here, the fluids and
+the half cell included, with bounds of 1e-11 and errors of 1e-12, but are 1-6× slower than this
+code or the exact sum). What would reach it: the moments precomputed once per system in a
+fixed basis (per-call cost then ~|S| × n_steps, ~1-2 ms even for 700 monomials); not done.
 """
 
 from __future__ import annotations
@@ -86,6 +102,37 @@ def exact_sum(a: np.ndarray, B: np.ndarray, w: np.ndarray, chunk: int = 64) -> n
     return vals
 
 
+def truncated_sum(a: np.ndarray, B: np.ndarray, w: np.ndarray, budget: float, chunk: int = 64):
+    """:func:`exact_sum` over the leading directions only, with a computed bound per step.
+
+    F is a seminorm of the state, so |F(a) - F(a_{<k})| ≤ F(a_{≥k}) ≤ sqrt(Σ w) · sqrt(Σ_q w_q
+    |u_q(a_{≥k})|²) (Cauchy–Schwarz on the quadrature) = sqrt(Σ w · a_{≥k}ᵀ G a_{≥k}) with the
+    Gram matrix G = B diag(w, w) Bᵀ of the directions (rows of ``B`` in SVD order, so the tail is
+    small at every step). The smallest k whose bound stays ≤ ``budget`` at every step is used;
+    the floating-point error of the Gram form (γ_n |a|ᵀ|B| W |B|ᵀ|a|) and of the sums
+    (γ_n Σ|terms|) is added.
+
+    Returns (values, bound per step, k).
+    """
+    r, nq = B.shape[0], w.size
+    w2 = np.concatenate([w, w])
+    G = (B * w2) @ B.T
+    Gabs = (np.abs(B) * w2) @ np.abs(B).T
+    area = float(w.sum())
+    fp = 4.0 * (2 * nq + r) * EPS
+    aa = np.abs(a)
+    k, bound = r, np.zeros(a.shape[0])
+    for j in range(r - 1, 0, -1):  # drop directions from the end while the bound holds
+        t, ta = a[:, j:], aa[:, j:]
+        q = np.maximum(((t @ G[j:, j:]) * t).sum(axis=1), 0.0) + fp * ((ta @ Gabs[j:, j:]) * ta).sum(axis=1)
+        bj = np.sqrt(area * q)
+        if float(bj.max()) > budget:
+            break
+        k, bound = j, bj
+    vals = exact_sum(a[:, :k], np.ascontiguousarray(B[:k]), w, chunk)
+    return vals, bound + 4.0 * (2 * k + nq) * EPS * np.abs(vals), k
+
+
 @dataclass(frozen=True)
 class _Structure:
     """Monomial set S (downward closed) and the (β, γ) pairs that build each coefficient."""
@@ -121,8 +168,19 @@ def monomial_set(scale: np.ndarray, theta: float):
     """All α with Π scale_j^α_j ≥ θ (plus 0 and every e_j), degree ≤ MAX_DEGREE, sorted by degree;
     None if there are more than MAX_MONOMIALS.
 
-    With scale_j < 1 the set is downward closed (dropping a factor raises the weight).
+    With scale_j < 1 the set is downward closed (dropping a factor raises the weight). The scales
+    are rounded up and θ down to quarter powers of 2 (a slightly richer set; the bound is computed
+    for whatever set is used), so that the enumeration (milliseconds of Python for a large set)
+    is cached across calls: a warm system with the same protocol reuses it.
     """
+    q = tuple(int(math.ceil(4.0 * math.log2(x))) if x > 0 else -4096 for x in np.asarray(scale, dtype=float))
+    return _monomial_set(q, int(math.floor(4.0 * math.log2(theta))))
+
+
+@lru_cache(maxsize=1024)
+def _monomial_set(q_scale: tuple, q_theta: int):
+    scale = [2.0 ** (e / 4.0) for e in q_scale]
+    theta = 2.0 ** (q_theta / 4.0)
     d = len(scale)
     active = [j for j in range(d) if scale[j] >= theta]  # the others enter only as e_j
     found = []
@@ -154,7 +212,7 @@ def monomial_set(scale: np.ndarray, theta: float):
     return tuple(sorted(out, key=lambda a: (sum(a), tuple(-x for x in a))))
 
 
-@lru_cache(maxsize=64)
+@lru_cache(maxsize=1024)
 def structure(S: tuple) -> _Structure:
     """Pairs (β, γ) with β + γ = α ∈ S, |γ| even, and their coefficients (cached by S)."""
     index = {a: i for i, a in enumerate(S)}
@@ -360,10 +418,13 @@ def _sums(Ws, bq, w, st, pts_list, cutoff=np.inf):
 def _moments(a1, delta, Wr, bq, w, rtol):
     """One certified series for the core steps (``delta`` (n, r-1)); None if it cannot be
     certified cheaply. Returns (values, bound, exactly summed points, |S|) for those steps."""
-    s = np.abs(delta).max(axis=0)
+    lo, hi = delta.min(axis=0), delta.max(axis=0)
+    kappa = 0.5 * (lo + hi)  # centre the box of δ: expand around e_1 + Σ κ_j e_{j+1}, |ξ| ≤ 1 still
+    delta = delta - kappa
+    s = 0.5 * (hi - lo)
     keep = s > 0
     s = s[keep]
-    Ws = np.vstack([Wr[:1], Wr[1:][keep] * s[:, None]])
+    Ws = np.vstack([Wr[:1] + kappa @ Wr[1:], Wr[1:][keep] * s[:, None]])
     plan = _plan(Ws, bq, w, rtol, a1.size)
     if plan is None:
         return None
@@ -422,9 +483,10 @@ def certified_sum(a: np.ndarray, Wr: np.ndarray, bq: np.ndarray, w: np.ndarray, 
         if res is None:
             continue
         sv, bound, bad, n_mono = res
-        if bad.size:
+        if bad.size:  # the points the series cannot certify: summed in the leading directions
             cols = np.concatenate([bad, bad + nq])
-            sv = sv + exact_sum(ac, Wr @ bq[cols].T, w[bad], chunk)
+            ev, eb, _ = truncated_sum(ac, Wr @ bq[cols].T, w[bad], 0.125 * rtol * float(np.max(sv)), chunk)
+            sv, bound = sv + ev, bound + eb
         vals = np.empty(n)
         vals[core] = sv
         if nc < n:
