@@ -109,3 +109,46 @@ def test_cli_second_run_writes_the_same_png_from_the_cache(tmp_path):
         pngs.append((out / "energy.png").read_bytes())
         assert ("figure cache hit" in r.stderr) == (i == 1)
     assert pngs[0] == pngs[1]
+
+
+def test_hint_key_follows_the_command_line_and_the_files_it_names(monkeypatch, tmp_path):
+    monkeypatch.setenv("OPTOCELL_CACHE_DIR", str(tmp_path / "cache"))
+    data = tmp_path / "curve.csv"
+    data.write_text("time_s,strain_energy_pJ\n0,1\n")
+    k1 = figures._hint_key(["fit", str(data), "--out", "o"])
+    assert k1 == figures._hint_key(["fit", str(data), "--out", "o"])
+    assert k1 != figures._hint_key(["fit", str(data), "--out", "o", "--lp", "4"])
+    data.write_text("time_s,strain_energy_pJ\n0,1.5\n")  # new size: another key
+    assert k1 != figures._hint_key(["fit", str(data), "--out", "o"])
+    k2 = figures._hint_key(["fit", str(data), "--out", "o"])
+    assert k2 == figures._hint_key(["fit", str(data), "--out=other", "--overwrite", "-vv"])  # not the output folder
+    monkeypatch.setenv("OPTOCELL_SOLVER", "scipy")  # the OPTOCELL_* environment is part of it
+    assert figures._hint_key(["fit", str(data), "--out", "o"]) != k2
+    monkeypatch.setenv("OPTOCELL_CACHE_DIR", "off")
+    assert figures._hint_key(["fit", str(data)]) is None and figures.predicted_warm(["fit", str(data)]) is False
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="needs fork")
+def test_cli_third_run_starts_no_figure_process_and_a_lost_figure_is_drawn_here(tmp_path):
+    env = {**os.environ, "MPLBACKEND": "Agg", "OPTOCELL_CACHE_DIR": str(tmp_path / "cache")}
+    if len(os.sched_getaffinity(0)) < 2:
+        pytest.skip("one CPU: no figure process anyway")
+    runs = []
+    for i in range(3):
+        out = tmp_path / f"o{i}"
+        r = subprocess.run([sys.executable, "-m", "optocell", "-vv", *SIM, "--out", str(out), "--json"], env=env,
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+        runs.append(((out / "energy.png").read_bytes(), "figure process" in r.stderr))
+    # the first run draws in the child and leaves the hint; the next ones (other --out) start no child
+    assert [forked for _, forked in runs] == [True, False, False]
+    assert len(list((tmp_path / "cache" / figures.HINT_KIND).glob("*.npz"))) == 1
+    # the hint is only a guess: with the figure gone the fourth run draws it in-process, same bytes
+    for f in (tmp_path / "cache" / "figure").glob("*.npz"):
+        f.unlink()
+    out = tmp_path / "o3"
+    r = subprocess.run([sys.executable, "-m", "optocell", "-vv", *SIM, "--out", str(out), "--json"], env=env,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "figure process" not in r.stderr and "figure cache hit" not in r.stderr
+    assert (out / "energy.png").read_bytes() == runs[0][0] == runs[1][0] == runs[2][0]

@@ -122,6 +122,8 @@ def main(argv=None) -> int:
     if real:
         figures.prestart(argv, command)
     code = _main(argv, command)
+    if real:
+        figures.finish(code)  # a command line whose figures all came from the cache: no fork next time
     if real and command in QUICK_EXIT:
         _quick_exit(code)
     return code

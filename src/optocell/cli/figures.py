@@ -24,6 +24,15 @@ same command on the same inputs (the second run a user makes) then writes the st
 (identical to a new drawing: tested) without importing matplotlib; a child that never got a
 job is ended (SIGKILL, it writes nothing) instead of waited for while it imports.
 
+A command line whose figures were all taken from that cache last time does not fork at all
+(:func:`predicted_warm`): after such a run a small entry (kind ``fighint``) is stored under a
+key made of the command line, the working folder, the size and modification time of every
+file it names, the ``OPTOCELL_*`` environment and the drawing code; when the same key is
+found at the start of the next run, no child is started (on the loaded 2-core machine the
+child's matplotlib import took the parent's CPU: warm ``simulate --out`` 1.33 s with it,
+0.85 s without). The hint decides only whether to fork: the figures still come from their
+own content keys, and a figure that is not in the cache after all is drawn in-process.
+
 Only the command line uses this; the library's plot functions draw in-process.
 """
 
@@ -37,6 +46,7 @@ import json
 import logging
 import os
 import pickle
+import re
 import signal
 import struct
 import sys
@@ -284,6 +294,7 @@ class FigureProcess:
             self._pending.result()
         job = _Job(self, (target, args, kwargs))
         job.key = figure_key(job._task)
+        _state["keys"].append(job.key)
         if job.key is not None and (hit := _load_figure(job.key)) is not None:
             job.value = hit
             if not self.jobs_sent:  # the commands submit one job: a child with none is not needed
@@ -342,6 +353,7 @@ class FigureProcess:
             self.exit_status = os.waitpid(self.pid, 0)[1]
         except ChildProcessError:
             pass
+        log.debug("figure process %s ended (%d job(s))", self.pid, self.jobs_sent)
 
     def __enter__(self):
         return self
@@ -375,12 +387,87 @@ class _Job:
 
 #: commands that draw through a figure process
 FIGURE_COMMANDS = ("simulate", "fit")
-_state = {"fork": False, "early": None}
+_state = {"fork": False, "early": None, "hint": None, "warm": False, "keys": []}
+#: the cache kind of the "every figure of this command line was a cache hit" hints
+HINT_KIND = "fighint"
+
+
+def _hint_key(argv) -> Optional[str]:
+    """The hint key of a command line (see the module docstring), or None (cache off)."""
+    from .. import cache
+
+    if cache.cache_dir() is None:
+        return None
+    argv = _without_out(argv)
+    files = []
+    for word in argv:
+        for part in {word, word.split("=", 1)[-1]}:
+            try:
+                st = os.stat(part)
+            except (OSError, ValueError):
+                continue
+            if not os.path.isdir(part):
+                files.append([os.path.abspath(part), st.st_size, st.st_mtime_ns])
+    env = sorted((k, v) for k, v in os.environ.items() if k.startswith("OPTOCELL_") and k != "OPTOCELL_FIGURE_PROCESS")
+    return cache.make_key(HINT_KIND, [argv, os.getcwd(), files, env, _drawing_digest()])
+
+
+def _without_out(argv) -> list:
+    """``argv`` without the output folder (``--out DIR``, ``--out=DIR``), ``--overwrite`` and
+    ``-v``: they do not change a figure, and a second run often names another folder."""
+    out, skip = [], False
+    for word in map(str, argv):
+        if skip:
+            skip = False
+        elif word == "--out":
+            skip = True
+        elif not (word.startswith("--out=") or word in ("--overwrite", "--verbose") or re.fullmatch(r"-v+", word)):
+            out.append(word)
+    return out
+
+
+def predicted_warm(argv) -> bool:
+    """True when the last run of this command line found every figure in the figure cache (a
+    ``fighint`` entry exists for it): then no figure process is started. Never raises."""
+    from .. import cache
+
+    try:
+        key = _hint_key(argv)
+        root = cache.cache_dir()
+        _state["hint"] = key
+        _state["warm"] = bool(key and (root / cache.MARKER).is_file()
+                              and (root / HINT_KIND / f"{key}.npz").is_file())
+    except Exception as exc:  # noqa: BLE001 - a guess only: fork as before
+        log.debug("figure hint not available: %s", exc)
+        _state["hint"], _state["warm"] = None, False
+    return _state["warm"]
+
+
+def finish(code: int) -> None:
+    """After a command line: store its hint if it succeeded and every figure it drew has a
+    content key that is now in the figure cache (written once; never raises)."""
+    key, keys, _state["keys"] = _state["hint"], _state["keys"], []
+    if code != 0 or not key or _state["warm"] or not keys or None in keys:
+        return
+    from .. import cache
+
+    try:
+        import numpy as np
+
+        if not all((p := cache.entry_path("figure", k)) is not None and p.is_file() for k in keys):
+            return
+        path = cache.entry_path(HINT_KIND, key)
+        if path is not None and not path.exists():
+            cache.write_entry(path, HINT_KIND, key, {"figures": np.frombuffer(json.dumps(keys).encode(), dtype=np.uint8)},
+                              describe=f"{len(keys)} figure(s) of one command line")
+    except Exception as exc:  # noqa: BLE001 - the hint only saves a fork next time
+        log.info("cache: figure hint not written (%s)", exc)
 
 
 def allow_fork(allowed: bool) -> None:
     """Let :func:`figure_process` fork (the CLI's ``main`` allows it for real command lines)."""
     _state["fork"] = bool(allowed)
+    _state.update(hint=None, warm=False, keys=[])
     if not allowed:
         _drop_early()
 
@@ -394,7 +481,9 @@ def prestart(argv, command) -> None:
     set in a config file) fork later, in :func:`figure_process`.
     """
     words = set(argv)
-    if (command in FIGURE_COMMANDS and _state["fork"]
+    if command in FIGURE_COMMANDS and _state["fork"]:
+        predicted_warm(argv)
+    if (command in FIGURE_COMMANDS and _state["fork"] and not _state["warm"]
             and any(a == "--out" or a.startswith("--out=") for a in argv)
             and not words & {"--no-plots", "--no-plot", "-h", "--help"}):
         _state["early"] = FigureProcess()
@@ -409,12 +498,12 @@ def _drop_early() -> None:
 def figure_process(wanted: bool) -> FigureProcess:
     """The figure process of this command: forked if ``wanted`` (figures will be drawn) and
     the command line allows it (the one :func:`prestart` started, or a new one), else inline."""
-    if not wanted or not _state["fork"]:
+    if not wanted or not _state["fork"] or _state["warm"]:
         _drop_early()
         return FigureProcess(inline=True)
     early, _state["early"] = _state["early"], None
     return early if early is not None else FigureProcess()
 
 
-__all__ = ["FIGURE_COMMANDS", "FigureProcess", "VOLATILE_FIELDS", "allow_fork", "figure_key", "figure_process",
-           "prestart", "render"]
+__all__ = ["FIGURE_COMMANDS", "FigureProcess", "HINT_KIND", "VOLATILE_FIELDS", "allow_fork", "figure_key",
+           "figure_process", "finish", "predicted_warm", "prestart", "render"]
