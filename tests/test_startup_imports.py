@@ -78,3 +78,40 @@ def test_scipy_docstrings_keep_their_capability_note():
             "print(json.dumps({'light': api.FunctionDoc.__name__, 'note': 'Array API Standard Support' in doc,\n"
             "  'params': 'Parameters' in doc, 'registered': scipy.special.logsumexp in api.xp_capabilities_table}))")
     assert d == {"light": "_AppendNote", "note": True, "params": True, "registered": True}
+
+
+def test_dist_version_is_importlib_metadatas_answer(tmp_path, monkeypatch):
+    from importlib import metadata
+
+    from optocell import versions
+
+    for name in ("numpy", "scipy", "scikit-fem", "scikit_fem", "gmsh", "meshio", "matplotlib", "no-such-dist-xyz"):
+        try:
+            expected = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            expected = None
+        assert versions.dist_version(name) == expected, name
+    # a dist-info folder earlier on the path wins, as in importlib.metadata; an egg-info is left to it
+    (tmp_path / "Fake_Pkg-9.8.7.dist-info").mkdir()
+    (tmp_path / "Fake_Pkg-9.8.7.dist-info" / "METADATA").write_text("Metadata-Version: 2.1\nName: fake-pkg\n"
+                                                                   "Version: 9.8.7\n\nbody\n")
+    (tmp_path / "eggy-1.0.egg-info").mkdir()
+    (tmp_path / "eggy-1.0.egg-info" / "PKG-INFO").write_text("Metadata-Version: 1.1\nName: eggy\nVersion: 1.0\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(versions, "_LISTINGS", {})
+    assert versions.dist_version("fake.pkg") == metadata.version("fake-pkg") == "9.8.7"
+    assert versions._fast("eggy") is ... and versions.dist_version("eggy") == metadata.version("eggy") == "1.0"
+
+
+def test_a_warm_simulate_imports_neither_importlib_metadata_nor_email(tmp_path):
+    code = ("import contextlib, io, json, sys\n"
+            "from optocell.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            f"    rc = main({SIM + ['--out', str(tmp_path / 'o'), '--json', '--overwrite']!r})\n"
+            "print(json.dumps({'rc': rc, 'heavy': [m for m in ('importlib.metadata', 'email') if m in sys.modules]}))")
+    env = {"OPTOCELL_CACHE_DIR": str(tmp_path / "cache")}
+    _py(code, env)
+    assert _py(code, env) == {"rc": 0, "heavy": []}
+    versions = json.loads((tmp_path / "o" / "summary.json").read_text())
+    found = json.dumps(versions)
+    assert '"gmsh"' in found and '"numpy"' in found

@@ -134,9 +134,12 @@ def _pa_key(pa: Optional[PARegion]) -> str:
 def _gmsh_version() -> str:
     """gmsh's version without importing it (importing gmsh costs ~0.2 s on a cache hit)."""
     try:
-        from importlib.metadata import version
+        from .versions import dist_version
 
-        return version("gmsh")
+        found = dist_version("gmsh")
+        if found is None:
+            raise LookupError("gmsh")
+        return found
     except Exception:  # not installed as a distribution (e.g. a system gmsh): ask the module
         import gmsh
 

@@ -19,17 +19,13 @@ def software_versions() -> dict:
     >>> sorted(v)[:3], v["python"] == platform.python_version()
     (['gmsh', 'linear_solver', 'matplotlib'], True)
     """
-    from importlib import metadata
-
     from .. import __version__
     from ..linalg import available_backends
+    from ..versions import dist_version  # importlib.metadata's answer without its start-up cost
 
     out = {"optocell": __version__, "python": platform.python_version(), "linear_solver": available_backends()[0]}
     for dist in PACKAGES:
-        try:
-            out[_KEYS.get(dist, dist)] = metadata.version(dist)
-        except metadata.PackageNotFoundError:
-            out[_KEYS.get(dist, dist)] = None
+        out[_KEYS.get(dist, dist)] = dist_version(dist)
     return out
 
 
