@@ -115,3 +115,15 @@ def test_a_warm_simulate_imports_neither_importlib_metadata_nor_email(tmp_path):
     versions = json.loads((tmp_path / "o" / "summary.json").read_text())
     found = json.dumps(versions)
     assert '"gmsh"' in found and '"numpy"' in found
+
+
+def test_scipy_imported_first_by_anyone_is_primed():
+    d = _py("import json, sys, numpy\n"
+            "a0, d0 = list(numpy.__all__), dir(numpy)\n"
+            "import optocell.system, optocell.timecourse\n"
+            "before = 'scipy' in sys.modules\n"
+            "from scipy.optimize import least_squares  # as a fit imports it, after the core\n"
+            "import scipy._lib._array_api as api\n"
+            "print(json.dumps({'before': before, 'tools': [m for m in ('numpy.f2py', 'numpy.testing') if m in sys.modules],\n"
+            "  'all': numpy.__all__ == a0, 'dir': dir(numpy) == d0, 'linalg': hasattr(api.np_compat, 'linalg')}))")
+    assert d == {"before": False, "tools": [], "all": True, "dir": True, "linalg": True}

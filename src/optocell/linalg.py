@@ -17,10 +17,7 @@ import os
 
 import numpy as np
 
-from .scipy_import import prime_scipy
-
-prime_scipy()  # scipy without numpy's tool modules (start-up time)
-import scipy.sparse as sp  # noqa: E402
+from .scipy_import import sparse_module
 
 log = logging.getLogger(__name__)
 
@@ -28,8 +25,9 @@ log = logging.getLogger(__name__)
 class _ScipyLU:
     backend = "scipy-splu-colamd"
 
-    def __init__(self, A: sp.spmatrix):
-        from scipy.sparse.linalg import splu  # imported here: a warm reduced run never factorizes
+    def __init__(self, A: "scipy.sparse.spmatrix"):
+        sp = sparse_module()  # imported here: a warm reduced run never factorizes (nor imports scipy)
+        from scipy.sparse.linalg import splu
 
         self._lu = splu(sp.csc_matrix(A), permc_spec="COLAMD")
         self.n = A.shape[0]
@@ -41,10 +39,10 @@ class _ScipyLU:
 class _Cholespy:
     backend = "cholespy"
 
-    def __init__(self, A: sp.spmatrix):
+    def __init__(self, A: "scipy.sparse.spmatrix"):
         import cholespy
 
-        C = sp.coo_matrix(A)
+        C = sparse_module().coo_matrix(A)
         self.n = A.shape[0]
         self._s = cholespy.CholeskySolverD(self.n, C.row.astype(np.int32), C.col.astype(np.int32),
                                            C.data.astype(np.float64), cholespy.MatrixType.COO)
@@ -71,8 +69,11 @@ def available_backends() -> list[str]:
     return out
 
 
-def factorize(A: sp.spmatrix, backend: str | None = None):
+def factorize(A: "scipy.sparse.spmatrix", backend: str | None = None):
     """Factorize the SPD matrix ``A`` once; the result's ``solve(b)`` is reused."""
+    from .csr import as_scipy
+
+    A = as_scipy(A)  # a numpy CSR of the disk cache (optocell.csr): the solvers take scipy's
     backend = backend or os.environ.get("OPTOCELL_SOLVER") or "auto"
     if backend in ("auto", "cholespy"):
         try:

@@ -27,15 +27,13 @@ from typing import Optional
 
 import numpy as np
 
-from .scipy_import import prime_scipy
-
-prime_scipy()  # scipy without numpy's tool modules (start-up time)
-import scipy.sparse as sp  # noqa: E402
-
 from .mesh import Mesh
 from .motor import MotorField
+from .scipy_import import sparse_module
 
 log = logging.getLogger(__name__)
+#: the matrices an operator set loaded from the disk cache builds on first use (scipy.sparse)
+_MATRICES = ("K_lam", "K_mu", "M_adh")
 
 INTORDER_MASS = 4  # exact for the P2 mass matrix (and used for |T| in F_tot)
 INTORDER_STIFF = 2  # exact for ∫ ε(u):ε(v) (P1 × P1) and for ∫ N:ε(v) with N piecewise constant
@@ -47,13 +45,27 @@ class Operators:
 
     mesh: Mesh
     motor: MotorField
-    K_lam: sp.csr_matrix
-    K_mu: sp.csr_matrix
-    M_adh: sp.csr_matrix
+    K_lam: "scipy.sparse.csr_matrix"
+    K_mu: "scipy.sparse.csr_matrix"
+    M_adh: "scipy.sparse.csr_matrix"
     f_motor: np.ndarray
     f_pa: np.ndarray
     n_dofs: int
     pa_motor: Optional[MotorField] = None  # orientation of the photoactivated stress (None: = motor)
+
+    def __getattr__(self, name):
+        """K_lam, K_mu, M_adh of an operator set from the disk cache: :class:`optocell.csr.CSR`
+        matrices (numpy; scipy's numbers, scipy's matrix on any other use), so a warm run whose
+        reduced model is cached never imports scipy (issue 22.3)."""
+        raw = self.__dict__.get("_raw") if name in _MATRICES else None
+        if raw is None:
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        from .csr import CSR
+
+        for k in _MATRICES:  # checked by _check_csr_arrays when loaded
+            self.__dict__[k] = CSR(raw[f"{k}.data"], raw[f"{k}.indices"], raw[f"{k}.indptr"], (self.n_dofs, self.n_dofs))
+        del self.__dict__["_raw"]
+        return self.__dict__[name]
 
     @property
     def pa_orientation(self) -> MotorField:
@@ -66,7 +78,7 @@ class Operators:
         time stepping carries two load fields, f_motor and f_pa."""
         return (not bool(np.all(self.mesh.pa))) or self.pa_motor is not None
 
-    def stiffness(self, lam: float, mu: float) -> sp.csr_matrix:
+    def stiffness(self, lam: float, mu: float) -> "scipy.sparse.csr_matrix":
         return (lam * self.K_lam + mu * self.K_mu).tocsr()
 
     @functools.cached_property
@@ -89,7 +101,7 @@ class Operators:
 
         return load_or_build("adhq", [_ASSEMBLY_VERSION, mesh_digest(self.mesh), INTORDER_MASS], self._build_adhesive_quadrature,
                              encode=lambda pw: {**_sparse_arrays("P", pw[0]), "w": pw[1]},
-                             decode=lambda z: (_sparse_from("P", z, (None, self.n_dofs)), z["w"]),
+                             decode=lambda z: (_csr_from("P", z, (None, self.n_dofs)), z["w"]),
                              persist=persistent(self.mesh), describe=f"mesh {self.mesh.key}")
 
     def _build_adhesive_quadrature(self):
@@ -108,7 +120,7 @@ class Operators:
                 rows.append(c * nel * nq + e_idx * nq + q_idx)
                 cols.append(dofs[e_idx])
                 vals.append(v[nz])
-        P = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(2 * nel * nq, self.n_dofs))
+        P = sparse_module().csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(2 * nel * nq, self.n_dofs))
         return P, b.dx.ravel()
 
 
@@ -128,13 +140,13 @@ def _local(basis):
     return G, V, np.asarray(basis.dx), np.asarray(basis.element_dofs)
 
 
-def _to_csr(Ke: np.ndarray, dofs: np.ndarray, n: int) -> sp.csr_matrix:
+def _to_csr(Ke: np.ndarray, dofs: np.ndarray, n: int) -> "scipy.sparse.csr_matrix":
     """Sum element matrices Ke (nel, nb, nb) with local→global ``dofs`` (nb, nel) into CSR."""
     nel, nb, _ = Ke.shape
     d = dofs.T  # (nel, nb)
     rows = np.broadcast_to(d[:, :, None], (nel, nb, nb)).ravel()
     cols = np.broadcast_to(d[:, None, :], (nel, nb, nb)).ravel()
-    M = sp.csr_matrix((Ke.ravel(), (rows, cols)), shape=(n, n))
+    M = sparse_module().csr_matrix((Ke.ravel(), (rows, cols)), shape=(n, n))
     M.sum_duplicates()
     return M
 
@@ -245,18 +257,33 @@ def persistent(mesh: Mesh, motor: MotorField = None) -> bool:
 
 
 def _sparse_arrays(name: str, M) -> dict:
-    M = sp.csr_matrix(M)
+    M = sparse_module().csr_matrix(M)
     return {f"{name}.data": M.data, f"{name}.indices": M.indices, f"{name}.indptr": M.indptr,
             f"{name}.shape": np.asarray(M.shape, dtype=np.int64)}
 
 
-def _sparse_from(name: str, z: dict, expect=(None, None)) -> sp.csr_matrix:
+def _check_csr_arrays(name: str, z: dict, expect=(None, None)) -> tuple:
+    """What ``csr_matrix.check_format(full_check=True)`` checks, on the raw arrays (numpy only):
+    the shape (``expect``: None = any), index dtypes, monotone ``indptr``, column indices in range."""
     shape = tuple(int(v) for v in z[f"{name}.shape"])
-    if any(e is not None and e != s for e, s in zip(expect, shape)):
+    data, ind, ptr = z[f"{name}.data"], z[f"{name}.indices"], z[f"{name}.indptr"]
+    if len(shape) != 2 or any(e is not None and e != s for e, s in zip(expect, shape)):
         raise ValueError(f"{name} has shape {shape}, expected {expect}")
-    M = sp.csr_matrix((z[f"{name}.data"], z[f"{name}.indices"], z[f"{name}.indptr"]), shape=shape)
-    M.check_format(full_check=True)
-    return M
+    if ind.dtype.kind != "i" or ptr.dtype.kind != "i" or data.ndim != 1 or ind.ndim != 1 or ptr.shape != (shape[0] + 1,):
+        raise ValueError(f"{name}: malformed CSR arrays")
+    if ptr[0] != 0 or ptr[-1] != len(ind) or len(ind) != len(data) or np.any(np.diff(ptr) < 0):
+        raise ValueError(f"{name}: index pointer does not match the data")
+    if len(ind) and (ind.min() < 0 or ind.max() >= shape[1]):
+        raise ValueError(f"{name}: column index out of range")
+    return shape
+
+
+def _csr_from(name: str, z: dict, expect=(None, None)):
+    """A checked :class:`optocell.csr.CSR` (numpy) of stored arrays: no scipy on a warm run."""
+    from .csr import CSR
+
+    shape = _check_csr_arrays(name, z, expect)
+    return CSR(z[f"{name}.data"], z[f"{name}.indices"], z[f"{name}.indptr"], shape)
 
 
 def load_or_assemble(mesh: Mesh, motor: MotorField, pa_motor: Optional[MotorField] = None) -> Operators:
@@ -276,8 +303,13 @@ def load_or_assemble(mesh: Mesh, motor: MotorField, pa_motor: Optional[MotorFiel
         n = len(z["f_motor"])
         if z["f_pa"].shape != (n,) or not (np.all(np.isfinite(z["f_motor"])) and np.all(np.isfinite(z["f_pa"]))):
             raise ValueError("load vectors do not match")
-        mats = [_sparse_from(k, z, (n, n)) for k in ("K_lam", "K_mu", "M_adh")]
-        return Operators(mesh, motor, *mats, z["f_motor"], z["f_pa"], n, pa_motor)
+        for k in _MATRICES:
+            _check_csr_arrays(k, z, (n, n))
+        ops = Operators(mesh, motor, None, None, None, z["f_motor"], z["f_pa"], n, pa_motor)
+        for k in _MATRICES:  # built on first use (Operators.__getattr__): no scipy on a warm reduced run
+            del ops.__dict__[k]
+        ops.__dict__["_raw"] = {k: v for k, v in z.items() if k.split(".")[0] in _MATRICES}
+        return ops
 
     if pa_motor is motor:
         pa_motor = None

@@ -23,7 +23,11 @@ Notes section). If scipy's layout differs from this, nothing is replaced. Only t
 does this (:data:`LIGHT_DOCS`, set by ``optocell.cli.main``): a program that imports optocell as a
 library keeps scipy's own docstring rendering.
 
-Core modules that import scipy at module level call :func:`prime_scipy` first.
+Core modules that import scipy at module level call :func:`prime_scipy` first; those on the
+warm path import ``scipy.sparse`` only where they use it, through :func:`sparse_module`. Since
+scipy is then no longer imported when optocell's core is, importing this module installs a
+finder (:func:`install`) that primes scipy whenever anything imports it first (a fit's
+``scipy.optimize``, scikit-fem's ``scipy.sparse``): same modules, same result, once.
 """
 
 from __future__ import annotations
@@ -62,6 +66,90 @@ def prime_scipy() -> None:
         _light_capability_notes(api)
 
 
+class _Hidden:
+    """numpy's tool modules hidden from ``dir(numpy)`` and ``numpy.__all__`` inside the block."""
+
+    def __enter__(self):
+        import numpy
+
+        self.np, self.original, self.names = numpy, numpy.__dict__.get("__dir__"), numpy.__dict__.get("__all__")
+        if self.original is not None:
+            hidden = {n for n in NUMPY_TOOLS if f"numpy.{n}" not in sys.modules}
+            numpy.__dir__ = lambda: [n for n in self.original() if n not in hidden]
+            if self.names is not None:
+                numpy.__all__ = [n for n in self.names if n not in hidden]
+        return self
+
+    def __exit__(self, *exc):
+        if self.original is not None:
+            self.np.__dir__ = self.original
+            if self.names is not None:
+                self.np.__all__ = self.names
+        return False
+
+
+class _PrimingLoader:
+    """Wraps scipy's own loader: the package and its array-API layer run inside :class:`_Hidden`."""
+
+    def __init__(self, inner):
+        self.inner = inner
+
+    def create_module(self, spec):
+        return self.inner.create_module(spec)
+
+    def exec_module(self, module):
+        with _Hidden():
+            self.inner.exec_module(module)
+            import scipy._lib._array_api as api
+        if LIGHT_DOCS:
+            _light_capability_notes(api)
+
+    def __getattr__(self, name):  # get_resource_reader, is_package, ...
+        return getattr(self.inner, name)
+
+
+class _PrimingFinder:
+    """On ``sys.meta_path`` until scipy is first imported (by anyone: optocell, scikit-fem, a fit's
+    ``scipy.optimize``): then scipy is imported as :func:`prime_scipy` does, and the finder leaves."""
+
+    def find_spec(self, name, path=None, target=None):
+        if name != "scipy":
+            return None
+        uninstall()
+        from importlib.machinery import PathFinder
+
+        spec = PathFinder.find_spec(name, path)
+        if spec is not None and spec.loader is not None and hasattr(spec.loader, "exec_module"):
+            spec.loader = _PrimingLoader(spec.loader)
+        return spec
+
+
+_FINDER = _PrimingFinder()
+
+
+def install() -> None:
+    """Prime scipy whenever it is first imported (see :class:`_PrimingFinder`); done when
+    :mod:`optocell.scipy_import` is imported, i.e. by every core module that may need scipy."""
+    if "scipy" not in sys.modules and _FINDER not in sys.meta_path:
+        sys.meta_path.insert(0, _FINDER)
+
+
+def uninstall() -> None:
+    while _FINDER in sys.meta_path:
+        sys.meta_path.remove(_FINDER)
+
+
+def sparse_module():
+    """``scipy.sparse``, imported (through :func:`prime_scipy`) on first use: core modules call this
+    inside the functions that need sparse matrices, so a warm command whose results come from the
+    disk cache never imports scipy (0.2-0.3 s of a warm ``simulate``, issue 22.3)."""
+    if "scipy.sparse" not in sys.modules:
+        prime_scipy()
+    import scipy.sparse
+
+    return scipy.sparse
+
+
 class _AppendNote:
     """Stands for numpydoc's ``FunctionDoc`` in scipy's ``xp_capabilities``: ``doc["Notes"]``
     collects the note, ``str()`` gives a signature line, then the docstring with the notes
@@ -86,4 +174,6 @@ def _light_capability_notes(api) -> None:
         api.FunctionDoc = _AppendNote
 
 
-__all__ = ["LIGHT_DOCS", "NUMPY_TOOLS", "prime_scipy"]
+install()
+
+__all__ = ["LIGHT_DOCS", "NUMPY_TOOLS", "install", "prime_scipy", "sparse_module", "uninstall"]
