@@ -2,10 +2,15 @@
 
     .venv/bin/python benchmarks/whole_process.py [--quick] [--no-fenics] [--fenics-runs N]
                                                  [--fenics-mesh listing|same|both]
+                                                 [--fenics-from FILE [--fenics-seconds S]]
                                                  [--no-batch] [--batch-cells N] [--out FILE]
 
-Unattended in < 10 minutes on a quiet 2-core machine with the defaults (one FEniCS run on the
-listing's own mesh); it prints the CPU model and PASS/FAIL per target (issue 22's table).
+Unattended in < 12 minutes on a quiet 2-core machine with the defaults (one FEniCS run on the
+listing's own mesh; 696 s on 2026-12-21, AMD EPYC); it prints the CPU model and PASS/FAIL per
+target (issue 22's table). ``--fenics-from FILE`` reuses the listing-own-mesh FEniCS time a
+previous run recorded (a results file of this script: its date, CPU and whole-process seconds
+are read from it, or ``--fenics-seconds S`` gives the seconds) instead of running FEniCS again
+(~4 minutes): the row and the 400x target then say "reused", with that run's date and CPU.
 
 (also section 5 of ``benchmarks/run.py``). Every row is ``python -m optocell ...`` started as a
 new process and timed from ``subprocess`` start to exit (interpreter start, imports, parsing,
@@ -248,6 +253,24 @@ def fenics_listing_whole(data: dict, work: Path, runs: int, R, own_mesh: bool = 
     return res
 
 
+_FEN_ROW = re.compile(r"legacy FEniCS the listing way, whole process, listing mesh \((?P<mesh>[^)]*)\)\s+(?P<wall>[0-9.]+)")
+_CPU_LINE = re.compile(r"^Targets \(issues [^;]*; (?P<cpu>.*)\):\s*$", re.M)
+_DATE_LINE = re.compile(r"benchmark (?P<date>\d{4}-\d\d-\d\d \d\d:\d\d UTC)")
+
+
+def reused_fenics(path, seconds=None) -> dict:
+    """The listing-own-mesh FEniCS whole-process time recorded in a results file of this script
+    (``seconds`` overrides the number read), with that run's date and CPU model."""
+    text = Path(path).read_text(encoding="utf-8")
+    row, cpu, date = _FEN_ROW.search(text), _CPU_LINE.search(text), _DATE_LINE.search(text)
+    if seconds is None and row is None:
+        raise SystemExit(f"--fenics-from {path}: no 'legacy FEniCS the listing way, whole process, listing mesh' row "
+                         "in it; give --fenics-seconds")
+    return {"wall": float(seconds if seconds is not None else row.group("wall")),
+            "mesh": row.group("mesh") if row else "listing mesh, mshr 30", "file": str(path),
+            "cpu": cpu.group("cpu") if cpu else "CPU not recorded", "date": date.group("date") if date else "date not recorded"}
+
+
 # --- in-process rows (the numbers behind the whole-process ones) ---------------------------------
 def in_process(data: dict, R, quick: bool) -> dict:
     import logging
@@ -331,6 +354,10 @@ def batch_row(cells: int, R) -> dict:
 # --- the section -----------------------------------------------------------------------------------
 def section(args, R) -> list:
     """Section 5 of the benchmark report; returns [(target name, ok or None)]."""
+    if getattr(args, "fenics_seconds", None) is not None and not getattr(args, "fenics_from", None):
+        raise SystemExit("--fenics-seconds needs --fenics-from FILE (the run it was measured in: date and CPU)")
+    if getattr(args, "fenics_from", None) and getattr(args, "reused_fenics", None) is None:
+        args.reused_fenics = reused_fenics(args.fenics_from, getattr(args, "fenics_seconds", None))
     n_cold = 1 if args.quick else 2
     n_warm = 2 if args.quick else 3
     t_section = time.perf_counter()
@@ -369,7 +396,8 @@ def section(args, R) -> list:
             shutil.rmtree(work / f"cache-{key}-0", ignore_errors=True)
         which = getattr(args, "fenics_mesh", "listing")
         fen = [] if args.no_fenics or which == "listing" else fenics_listing_whole(data, work, args.fenics_runs, R)
-        fen_own = ([] if args.no_fenics or which == "same"
+        reused = getattr(args, "reused_fenics", None)
+        fen_own = ([] if args.no_fenics or which == "same" or reused
                    else fenics_listing_whole(data, work, args.fenics_runs, R, own_mesh=True))
         R()
         R(f"  {'command':84s} {'cold [s]':>9s} {'cpu':>6s} {'warm [s]':>9s} {'cpu':>6s}")
@@ -385,7 +413,11 @@ def section(args, R) -> list:
             R(f"    FEniCS runs {', '.join(fmt(r['wall']) for r in fen)} s whole process, of which the 1300 listing "
               f"steps {', '.join(fmt(r['inner']) for r in fen)} s; JIT {fmt(f0['jit_s'])} s; LU {f0['lu']}; "
               f"BLAS: {f0['blas']}")
-        t_own = med([r["wall"] for r in fen_own]) if fen_own else None
+        t_own = med([r["wall"] for r in fen_own]) if fen_own else (reused["wall"] if reused else None)
+        if reused:
+            R(f"  {'legacy FEniCS the listing way, whole process, listing mesh (' + reused['mesh'] + ')':84s} "
+              f"{fmt(t_own):>9s}  REUSED, not run here: measured {reused['date']} on {reused['cpu']} "
+              f"({reused['file']})")
         if fen_own:
             f0 = fen_own[0]
             R(f"  {'legacy FEniCS the listing way, whole process, listing mesh (mshr 30, ' + str(f0['n_dofs']) + ' DOFs, ' + str(f0['steps']) + ' steps)':84s} "
@@ -430,10 +462,12 @@ def section(args, R) -> list:
         T("simulate listing protocol --out (figures), warm, whole process <= 0.5 s", w <= TARGETS["sim_warm"],
           f"{fmt(w)} s")
         ratio = t_own / w if t_own else None
-        T("... >= 400x legacy FEniCS the listing way on the listing's own mesh (mshr 30, 1005 s)",
+        T("... >= 400x legacy FEniCS the listing way on the listing's own mesh (mshr 30, 1005 s)"
+          + (" [FEniCS time REUSED]" if reused else ""),
           None if ratio is None else ratio >= TARGETS["sim_vs_fenics_own"],
           f"{fmt(w)} s" + (f" vs {fmt(t_own)} s = {ratio:.0f}x (needs <= {t_own / 400:.3f} s)" if ratio else
-                           " (FEniCS not run here)"))
+                           " (FEniCS not run here)")
+          + (f"; FEniCS {fmt(t_own)} s measured {reused['date']} on {reused['cpu']}" if reused else ""))
         if fen:
             for key in ("sim_listing_08", "sim_listing"):
                 w = rows[key]["warm"]
@@ -501,6 +535,12 @@ def add_arguments(ap) -> None:
     if not any(a.dest == "fenics_mesh" for a in ap._actions):
         ap.add_argument("--fenics-mesh", choices=("listing", "same", "both"), default="listing",
                         help="FEniCS on the listing's own mshr mesh (default), on the 0.8 µm mesh, or both")
+    if not any(a.dest == "fenics_from" for a in ap._actions):
+        ap.add_argument("--fenics-from", metavar="FILE",
+                        help="reuse the listing-own-mesh FEniCS time recorded in FILE (a results file of this script) "
+                             "instead of running FEniCS; labelled REUSED with its date and CPU")
+        ap.add_argument("--fenics-seconds", type=float, metavar="S",
+                        help="with --fenics-from: the recorded FEniCS whole-process seconds (default: read from FILE)")
     ap.add_argument("--no-batch", action="store_true", help="skip the batch row")
     ap.add_argument("--batch-cells", type=int, default=1000, help="cells of the batch row (default 1000)")
 
