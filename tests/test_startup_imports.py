@@ -127,3 +127,16 @@ def test_scipy_imported_first_by_anyone_is_primed():
             "print(json.dumps({'before': before, 'tools': [m for m in ('numpy.f2py', 'numpy.testing') if m in sys.modules],\n"
             "  'all': numpy.__all__ == a0, 'dir': dir(numpy) == d0, 'linalg': hasattr(api.np_compat, 'linalg')}))")
     assert d == {"before": False, "tools": [], "all": True, "dir": True, "linalg": True}
+
+
+def test_linalg_batch_notes_stay_in_the_docstrings_on_the_command_line():
+    code = ("import json, sys\n"
+            "import optocell.scipy_import as si\n"
+            "si.LIGHT_DOCS = {light}\n"
+            "import optocell.system\n"
+            "import scipy.linalg, scipy._lib._util as u\n"
+            "note = 'batch\" dimensions prepended'\n"
+            "print(json.dumps({{'doc': u.FunctionDoc.__name__,\n"
+            "  'notes': [note in f.__doc__ for f in (scipy.linalg.inv, scipy.linalg.solve, scipy.linalg.eigh)]}}))")
+    assert _py(code.format(light=True)) == {"doc": "_AppendNote", "notes": [True, True, True]}
+    assert _py(code.format(light=False)) == {"doc": "FunctionDoc", "notes": [True, True, True]}

@@ -58,13 +58,15 @@ from .blas import single_thread_blas  # noqa: E402,F401  (re-exported; one imple
 
 
 def available_backends() -> list[str]:
-    out = []
-    try:
-        import cholespy  # noqa: F401
+    """The solver backends :func:`factorize` can use, preferred first. cholespy counts when it is
+    installed (found on the path; loaded only when a factorization needs it: importing its
+    extension for a record cost 17-130 ms of a warm command on the loaded 2-core EPYC)."""
+    import importlib.util
+    import sys
 
+    out = []
+    if "cholespy" in sys.modules or importlib.util.find_spec("cholespy") is not None:
         out.append("cholespy")
-    except ImportError:
-        pass
     out.append("scipy")
     return out
 

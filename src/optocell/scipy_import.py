@@ -172,6 +172,14 @@ def _light_capability_notes(api) -> None:
 
     if getattr(api, "FunctionDoc", None) is _docscrape.FunctionDoc and callable(getattr(api, "xp_capabilities", None)):
         api.FunctionDoc = _AppendNote
+    # the same for scipy.linalg's batching note (``_apply_over_batch``: 70 numpydoc parses when
+    # scipy.optimize imports scipy.linalg, ~0.1 s of a warm `fit`); the ``rng`` decorator of the
+    # same module then keeps the function's own docstring instead of rewriting its rng entry
+    from scipy._lib import _util as util
+
+    if getattr(util, "FunctionDoc", None) is _docscrape.FunctionDoc \
+            and callable(getattr(util, "_apply_over_batch", None)):
+        util.FunctionDoc = _AppendNote
 
 
 install()
