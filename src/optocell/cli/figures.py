@@ -294,7 +294,8 @@ class FigureProcess:
             self._pending.result()
         job = _Job(self, (target, args, kwargs))
         job.key = figure_key(job._task)
-        _state["keys"].append(job.key)
+        if _state["hint"] is not None:  # a command line that may leave a hint (see finish)
+            _state["keys"].append(job.key)
         if job.key is not None and (hit := _load_figure(job.key)) is not None:
             job.value = hit
             if not self.jobs_sent:  # the commands submit one job: a child with none is not needed
