@@ -64,6 +64,8 @@ __all__ = [
     "PROFILE_CLASSES",
     "PROFILE_ALIASES",
     "canonical_profile",
+    "profile_class",
+    "param_names",
 ]
 
 
@@ -133,10 +135,38 @@ def _bisect_decreasing(f, lo: float, hi: float, xtol: float = 1e-12) -> float:
     return 0.5 * (lo + hi)
 
 
+#: the profile classes by canonical name (filled by ``class X(_Profile, register=True)``)
+_REGISTRY: dict[str, type] = {}
+#: every accepted spelling → canonical name (each class's ``aliases``)
+_ALIAS_TO_NAME: dict[str, str] = {}
+
+
 class _Profile:
-    """Shared behaviour of all profiles (mixin; subclasses are frozen dataclasses)."""
+    """Shared behaviour of all profiles (mixin; subclasses are frozen dataclasses).
+
+    A profile class is also its own fit parametrisation (used by :mod:`optocell.fit`, which
+    never looks at the name): ``fit_names`` (internal parameters, with units), ``fit_bounds``,
+    ``fit_from_internal`` / ``fit_to_internal`` / ``fit_transform`` (internal ↔ reported, the
+    constructor's parameters), ``fit_guesses`` (starting values from features of the data's
+    stress estimate), ``fit_scan_duration`` (the cost is piecewise constant in ``t_act_s``:
+    scan it) and :meth:`sample` (σ_act on a simulation grid). Subclassing with
+    ``register=True`` puts a class in the registry of names (:func:`profile_class`).
+    """
 
     name: ClassVar[str] = ""
+    aliases: ClassVar[tuple] = ()
+    #: internal fit parameters (empty: not fittable); the first is σ0 [kPa]
+    fit_names: ClassVar[tuple] = ()
+    fit_scan_duration: ClassVar[bool] = False
+    #: a composite (pulse train): built from a dict by :func:`profile_from_dict` only
+    composite: ClassVar[bool] = False
+
+    def __init_subclass__(cls, register: bool = False, **kw):
+        super().__init_subclass__(**kw)
+        if register:
+            _REGISTRY[cls.name] = cls
+            for a in (cls.name, *cls.aliases):
+                _ALIAS_TO_NAME[a] = cls.name
 
     def params(self) -> dict:
         """Parameters as a dict; keys carry their units (``sigma0_kPa``, ``t_act_s``, ...)."""
@@ -154,10 +184,79 @@ class _Profile:
         """(start, end) [s] outside of which σ_act is (numerically) zero."""
         raise NotImplementedError
 
+    def sample(self, t_grid_s: np.ndarray, dt_s: float) -> np.ndarray:
+        """σ_act [kPa] on a simulation grid of step ``dt_s`` (point values; see Rectangular)."""
+        return np.asarray(self(t_grid_s), dtype=float)
+
+    # -- construction --------------------------------------------------------------------
+    @classmethod
+    def parameter_names(cls) -> tuple[str, ...]:
+        """Free parameters (without ``t0_s``), in constructor order."""
+        return tuple(f.name for f in fields(cls) if f.name != "t0_s")
+
+    @classmethod
+    def from_params(cls, params: Mapping):
+        """The profile from unit-carrying parameters, each name checked (``InputError``)."""
+        allowed = [f.name for f in fields(cls)]
+        unknown = [k for k in params if k not in allowed]
+        if unknown:
+            raise InputError(f"{unknown[0]}: not a parameter of the {cls.name} profile; allowed: "
+                             f"{', '.join(allowed) or '(none)'}")
+        missing = [n for n in cls.parameter_names() if n not in params]
+        if missing:
+            raise InputError(f"{missing[0]}: required by the {cls.name} profile ({', '.join(allowed)})")
+        return cls(**params)
+
+    @classmethod
+    def unchecked(cls, t0_s: float, values) -> "_Profile":
+        """The profile from already valid reported values (the fit's inner loop: no checks)."""
+        obj = object.__new__(cls)
+        for k, v in zip(cls.parameter_names(), values):
+            object.__setattr__(obj, k, float(v))
+        object.__setattr__(obj, "t0_s", float(t0_s))
+        return obj
+
+    # -- fit parametrisation (identity by default) ---------------------------------------
+    @classmethod
+    def fit_from_internal(cls, th: np.ndarray) -> np.ndarray:
+        """Reported (constructor) values from the internal parameters θ."""
+        return np.array(th, dtype=float)
+
+    @classmethod
+    def fit_to_internal(cls, reported: np.ndarray) -> np.ndarray:
+        """θ from the reported values (inverse of :meth:`fit_from_internal`)."""
+        return np.array(reported, dtype=float)
+
+    @classmethod
+    def fit_transform(cls) -> np.ndarray:
+        """d(reported)/d(internal), a constant matrix (the map is linear)."""
+        return np.eye(len(cls.fit_names))
+
+    @classmethod
+    def fit_bounds(cls, span_s: float, dt_s: float, sigma_max_kPa: float) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) of θ for ``span_s`` of data after PA, simulation step ``dt_s`` and an
+        upper bound of σ0."""
+        raise NotImplementedError(f"the {cls.name} profile cannot be fitted")
+
+    @classmethod
+    def fit_guesses(cls, f: Mapping) -> list[np.ndarray]:
+        """Starting θ from features of the stress estimate (``peak`` [kPa]; ``t_up``,
+        ``t_peak``, ``t_down``, ``t_end`` [s from onset]: half rise, peak, half fall, tenth;
+        ``dt`` [s]), for five (width, time) scalings."""
+        return [np.array(cls._fit_guess(f, a, b), dtype=float) for a, b in _GUESS_SCALINGS]
+
+    @classmethod
+    def _fit_guess(cls, f: Mapping, a: float, b: float) -> list:
+        raise NotImplementedError
+
+
+#: (width, time) scalings of the starting values of :meth:`_Profile.fit_guesses`
+_GUESS_SCALINGS = ((1.0, 1.0), (0.6, 0.6), (1.6, 1.6), (0.6, 1.6), (1.6, 0.6))
+
 
 # --------------------------------------------------------------------------- profiles
 @dataclass(frozen=True)
-class Rectangular(_Profile):
+class Rectangular(_Profile, register=True):
     """Eq. 32: σ0 for ``t0 ≤ t ≤ t0 + t_act`` (``t_act_s`` a duration), 0 elsewhere.
 
     Examples
@@ -172,6 +271,9 @@ class Rectangular(_Profile):
     t_act_s: float
     t0_s: float = 0.0
     name: ClassVar[str] = "rectangular"
+    aliases: ClassVar[tuple] = ("rect", "rectangle")
+    fit_names: ClassVar[tuple] = ("sigma0_kPa", "t_act_s")
+    fit_scan_duration: ClassVar[bool] = True  # nothing in sampled data says where the edge fell
 
     def __post_init__(self):
         _set(self, "sigma0_kPa", _nonneg(self.sigma0_kPa, "sigma0_kPa", "kPa"))
@@ -194,9 +296,26 @@ class Rectangular(_Profile):
     def time_span_s(self) -> tuple[float, float]:
         return self.t0_s, self.t0_s + self.t_act_s
 
+    def sample(self, t_grid_s: np.ndarray, dt_s: float) -> np.ndarray:
+        """The fraction of each grid cell [t_k ± dt/2] the pulse covers, times σ0: the energy
+        then depends continuously (and almost everywhere differentiably) on the duration."""
+        a, b = self.t0_s, self.t0_s + self.t_act_s
+        lo = np.maximum(t_grid_s - 0.5 * dt_s, a)
+        hi = np.minimum(t_grid_s + 0.5 * dt_s, b)
+        return self.sigma0_kPa * np.clip(hi - lo, 0.0, None) / dt_s
+
+    @classmethod
+    def fit_bounds(cls, span_s, dt_s, sigma_max_kPa):
+        """σ0 ∈ [0, σ_max], duration t_act ∈ [dt, T]."""
+        return np.array([0.0, dt_s]), np.array([sigma_max_kPa, span_s])
+
+    @classmethod
+    def _fit_guess(cls, f, a, b):
+        return [f["peak"], max(f["t_down"] * b, f["dt"])]
+
 
 @dataclass(frozen=True)
-class Exponential(_Profile):
+class Exponential(_Profile, register=True):
     """Eq. 33 / listing lines 156-162: saturating rise with τ_act for ``t_act_s`` seconds after
     the onset, then exponential relaxation with τ_rel from the value reached.
 
@@ -213,6 +332,8 @@ class Exponential(_Profile):
     tau_rel_s: float
     t0_s: float = 0.0
     name: ClassVar[str] = "exponential"
+    aliases: ClassVar[tuple] = ("exp",)
+    fit_names: ClassVar[tuple] = ("sigma0_kPa", "t_act_s", "tau_act_s", "tau_rel_s")
 
     def __post_init__(self):
         _set(self, "sigma0_kPa", _nonneg(self.sigma0_kPa, "sigma0_kPa", "kPa"))
@@ -240,9 +361,21 @@ class Exponential(_Profile):
     def time_span_s(self) -> tuple[float, float]:
         return self.t0_s, self.t0_s + self.t_act_s + 40.0 * self.tau_rel_s
 
+    @classmethod
+    def fit_bounds(cls, span_s, dt_s, sigma_max_kPa):
+        """σ0 ∈ [0, σ_max], duration t_act ∈ [dt, T], τ_act ∈ [dt/5, T], τ_rel ∈ [dt/5, 2T]."""
+        w = dt_s / 5.0
+        return np.array([0.0, dt_s, w, w]), np.array([sigma_max_kPa, span_s, span_s, 2.0 * span_s])
+
+    @classmethod
+    def _fit_guess(cls, f, a, b):
+        dt, t_pk = f["dt"], f["t_peak"]
+        return [f["peak"] * 1.1, max(t_pk * b, dt), max(a * max(f["t_up"], dt) / math.log(2.0), dt),
+                max(a * max(f["t_down"] - t_pk, dt) / math.log(2.0), dt)]
+
 
 @dataclass(frozen=True)
-class DoubleSigmoid(_Profile):
+class DoubleSigmoid(_Profile, register=True):
     """Eq. 34 with ``t → t - t0``; zero before the onset ``t0_s``.
 
     ``t_act_s`` and ``t_rel_s`` are the centres (from the onset) of the rising and the falling
@@ -262,6 +395,9 @@ class DoubleSigmoid(_Profile):
     tau_rel_s: float
     t0_s: float = 0.0
     name: ClassVar[str] = "double-sigmoid"
+    aliases: ClassVar[tuple] = ("sigmoid", "doublesigmoid")
+    #: Δ = t_rel - t_act > 0 instead of t_rel, so that t_rel > t_act holds by construction
+    fit_names: ClassVar[tuple] = ("sigma0_kPa", "t_act_s", "t_rel_s-t_act_s", "tau_act_s", "tau_rel_s")
 
     def __post_init__(self):
         _set(self, "sigma0_kPa", _nonneg(self.sigma0_kPa, "sigma0_kPa", "kPa"))
@@ -326,9 +462,38 @@ class DoubleSigmoid(_Profile):
     def time_span_s(self) -> tuple[float, float]:
         return self.t0_s, self.t0_s + self.t_rel_s + 40.0 * self.tau_rel_s
 
+    @classmethod
+    def fit_from_internal(cls, th):
+        th = np.asarray(th, dtype=float)
+        return np.array([th[0], th[1], th[1] + th[2], th[3], th[4]])
+
+    @classmethod
+    def fit_to_internal(cls, reported):
+        v = np.asarray(reported, dtype=float)
+        return np.array([v[0], v[1], v[2] - v[1], v[3], v[4]])
+
+    @classmethod
+    def fit_transform(cls):
+        T = np.eye(5)
+        T[2, 1] = 1.0  # t_rel = t_act + Δ
+        return T
+
+    @classmethod
+    def fit_bounds(cls, span_s, dt_s, sigma_max_kPa):
+        """σ0 ∈ [0, σ_max], centre t_act ∈ [0, T], Δ ∈ [dt, 2T], τ_act ∈ [dt/5, T], τ_rel ∈ [dt/5, 2T]."""
+        w, T = dt_s / 5.0, span_s
+        return np.array([0.0, 0.0, dt_s, w, w]), np.array([sigma_max_kPa, T, 2.0 * T, T, 2.0 * T])
+
+    @classmethod
+    def _fit_guess(cls, f, a, b):
+        dt, t_up, t_dn = f["dt"], f["t_up"], f["t_down"]
+        w_act = max(a * (f["t_peak"] - t_up) / 3.0, dt / 2)
+        w_rel = max(a * (f["t_end"] - t_dn) / 2.5, dt / 2)
+        return [f["peak"] * 1.05, max(t_up * b, 0.0), max((t_dn - t_up) * b, dt), w_act, w_rel]
+
 
 @dataclass(frozen=True)
-class NoActivation(_Profile):
+class NoActivation(_Profile, register=True):
     """σ_act ≡ 0 (baseline only).
 
     Examples
@@ -339,6 +504,7 @@ class NoActivation(_Profile):
     """
 
     name: ClassVar[str] = "none"
+    aliases: ClassVar[tuple] = ("no-activation",)
 
     def __call__(self, t_s):
         t, scalar = _as_times(t_s)
@@ -359,7 +525,7 @@ class NoActivation(_Profile):
 
 
 @dataclass(frozen=True)
-class PulseTrain(_Profile):
+class PulseTrain(_Profile, register=True):
     """Several PA pulses in one protocol; their stresses add. Each pulse is any profile with
     its own onset ``t0_s``.
 
@@ -373,6 +539,7 @@ class PulseTrain(_Profile):
 
     pulses: tuple
     name: ClassVar[str] = "pulse-train"
+    composite: ClassVar[bool] = True
 
     def __post_init__(self):
         pulses = self.pulses
@@ -393,6 +560,23 @@ class PulseTrain(_Profile):
 
     def params(self) -> dict:
         return {"pulses": [p.to_dict() for p in self.pulses]}
+
+    def sample(self, t_grid_s: np.ndarray, dt_s: float) -> np.ndarray:
+        out = np.zeros_like(np.asarray(t_grid_s, dtype=float))
+        for p in self.pulses:
+            out = out + p.sample(t_grid_s, dt_s)
+        return out
+
+    @classmethod
+    def from_params(cls, params: Mapping):
+        """From ``{"pulses": [dict or profile, ...]}`` (the nested form of :meth:`to_dict`)."""
+        d = dict(params)
+        pulses = d.pop("pulses", None)
+        if pulses is None:
+            raise InputError("pulses: required by the pulse-train profile")
+        if d:
+            raise InputError(f"{next(iter(d))}: not a parameter of the pulse-train profile; allowed: pulses")
+        return cls(tuple(p if isinstance(p, _Profile) else profile_from_dict(p) for p in pulses))
 
     def with_onset(self, t0_s: float):
         """Shift the whole train so that its first pulse starts at ``t0_s``."""
@@ -441,45 +625,39 @@ class PulseTrain(_Profile):
         return self._peak[0]
 
 
-# --------------------------------------------------------------------------- factory
-PROFILE_CLASSES: dict[str, type] = {
-    Rectangular.name: Rectangular,
-    Exponential.name: Exponential,
-    DoubleSigmoid.name: DoubleSigmoid,
-}
-#: the three single-pulse shapes of Section 7 / Fig. 4, in the paper's order
+# --------------------------------------------------------------------------- registry
+#: the fittable single-pulse shapes (Section 7 / Fig. 4 has three), in definition order
+PROFILE_CLASSES: dict[str, type] = {n: c for n, c in _REGISTRY.items() if c.fit_names}
+#: their names
 PROFILE_NAMES: tuple[str, ...] = tuple(PROFILE_CLASSES)
-
-
-def param_names(name: str) -> tuple[str, ...]:
-    """Free parameters (without ``t0_s``) of the profile ``name``, in constructor order."""
-    cls = _lookup(name)
-    return tuple(f.name for f in fields(cls) if f.name != "t0_s")
-
-
 #: every accepted spelling of a profile name, for every command (``simulate``, ``fit``, ``batch``, ...)
-PROFILE_ALIASES: dict[str, str] = {
-    "sigmoid": "double-sigmoid",
-    "doublesigmoid": "double-sigmoid",
-    "rect": "rectangular",
-    "rectangle": "rectangular",
-    "exp": "exponential",
-    "no-activation": "none",
-}
+PROFILE_ALIASES: dict[str, str] = {a: n for a, n in _ALIAS_TO_NAME.items() if a != n}
 
 
-def canonical_profile(name: str) -> str:
+def profile_class(name, fittable: bool = False, composite: bool = False) -> type:
+    """The profile class of a name or alias (the one lookup of a profile by its name; a class
+    passes through). ``fittable``: only the shapes of :data:`PROFILE_NAMES`; ``composite``:
+    also the pulse train. Unknown → ``InputError`` naming ``profile`` and the choices."""
+    if isinstance(name, type) and issubclass(name, _Profile):
+        cls = name
+    else:
+        key = str(name).strip().lower().replace("_", "-").replace(" ", "-")
+        cls = _REGISTRY.get(_ALIAS_TO_NAME.get(key, key))
+    ok = cls is not None and (composite or not cls.composite) and (not fittable or bool(cls.fit_names))
+    if not ok:
+        extra = "" if fittable else ", none"
+        raise InputError(f"profile: unknown PA profile {name!r}; choose one of {', '.join(PROFILE_NAMES)}{extra}")
+    return cls
+
+
+def canonical_profile(name) -> str:
     """The canonical profile name (``rectangular``, ``exponential``, ``double-sigmoid``, ``none``)."""
-    key = str(name).strip().lower().replace("_", "-").replace(" ", "-")
-    key = PROFILE_ALIASES.get(key, key)
-    if key != NoActivation.name and key not in PROFILE_CLASSES:
-        raise InputError(f"profile: unknown PA profile {name!r}; choose one of {', '.join(PROFILE_NAMES)}, none")
-    return key
+    return profile_class(name).name
 
 
-def _lookup(name: str) -> type:
-    key = canonical_profile(name)
-    return NoActivation if key == NoActivation.name else PROFILE_CLASSES[key]
+def param_names(name) -> tuple[str, ...]:
+    """Free parameters (without ``t0_s``) of the profile ``name``, in constructor order."""
+    return profile_class(name).parameter_names()
 
 
 def make_profile(name: str, **params: Any):
@@ -493,15 +671,7 @@ def make_profile(name: str, **params: Any):
     >>> make_profile("sigmoid", sigma0_kPa=1.8, t_act_s=79, t_rel_s=416, tau_act_s=33, tau_rel_s=60).name
     'double-sigmoid'
     """
-    cls = _lookup(name)
-    allowed = [f.name for f in fields(cls)]
-    unknown = [k for k in params if k not in allowed]
-    if unknown:
-        raise InputError(f"{unknown[0]}: not a parameter of the {cls.name} profile; allowed: {', '.join(allowed) or '(none)'}")
-    missing = [f.name for f in fields(cls) if f.name not in params and f.name != "t0_s"]
-    if missing:
-        raise InputError(f"{missing[0]}: required by the {cls.name} profile ({', '.join(allowed)})")
-    return cls(**params)
+    return profile_class(name).from_params(params)
 
 
 def profile_from_dict(d: Mapping) -> _Profile:
@@ -509,12 +679,4 @@ def profile_from_dict(d: Mapping) -> _Profile:
     if not isinstance(d, Mapping) or "name" not in d:
         raise InputError("profile: expected a mapping with a 'name' key")
     d = dict(d)
-    name = d.pop("name")
-    if str(name) == PulseTrain.name:
-        pulses = d.pop("pulses", None)
-        if pulses is None:
-            raise InputError("pulses: required by the pulse-train profile")
-        if d:
-            raise InputError(f"{next(iter(d))}: not a parameter of the pulse-train profile; allowed: pulses")
-        return PulseTrain(tuple(profile_from_dict(p) for p in pulses))
-    return make_profile(name, **d)
+    return profile_class(d.pop("name"), composite=True).from_params(d)
