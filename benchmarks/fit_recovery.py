@@ -49,7 +49,7 @@ KEYS = ("sigma_back_kPa", "sigma0_kPa", "sigma_max_kPa", "t_act_s", "t_rel_s", "
 def _setup(protocol: str, truth, fine_mesh: float, fit_mesh: float, lp: float):
     """(fine trace, coarse trace, truth profile, pulse onsets or None)."""
     from optocell.activation import PulseTrain
-    from optocell.fit.photoactivation import build_trace
+    from optocell.fit.forward import build_trace
     from optocell.mesh import HalfPlane
 
     kw = dict(area_um2=500.0, lp_um=lp)

@@ -29,7 +29,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from test_fit_helpers import synthetic_curve  # noqa: E402
 
 from optocell.activation import DoubleSigmoid  # noqa: E402
-from optocell.fit.photoactivation import build_trace, fit_curve  # noqa: E402
+from optocell.fit.forward import build_trace  # noqa: E402
+from optocell.fit.photoactivation import fit_curve  # noqa: E402
 from optocell.fit.selection import select_models  # noqa: E402
 
 

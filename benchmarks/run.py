@@ -513,11 +513,10 @@ def synthetic_curve(trace, truth, sb, every=10.0, dt=0.25, noise=0.02, seed=0):
     import numpy as np
 
     from optocell.fit.data import curve_from_arrays
-    from optocell.fit.photoactivation import sample_profile
 
     n = int(round((T_END_S - T_START_S) / dt)) + 1
     tg = np.linspace(T_START_S, T_END_S, n)
-    U = np.asarray(trace(LAW, tg, sb, sample_profile(truth, tg, dt)), float)
+    U = np.asarray(trace(LAW, tg, sb, truth.sample(tg, dt)), float)
     ts = np.arange(T_START_S, T_END_S + 1e-9, every)
     Us = np.interp(ts, tg, U)
     rng = np.random.default_rng(seed)
@@ -535,7 +534,8 @@ def section_fit(args, R: Report) -> list:
     try:
         from optocell.activation import DoubleSigmoid
         from optocell.fit import presets
-        from optocell.fit.photoactivation import build_trace, fit_curve
+        from optocell.fit.forward import build_trace
+        from optocell.fit.photoactivation import fit_curve
         from optocell.fit.selection import select_models
     except Exception as exc:  # the fit module may not exist yet
         R(f"  skipped: {type(exc).__name__}: {exc}")

@@ -257,7 +257,8 @@ def in_process(data: dict, R, quick: bool) -> dict:
     logging.getLogger("optocell").setLevel(logging.ERROR)
     from optocell.activation import DoubleSigmoid
     from optocell.fit.data import read_curve
-    from optocell.fit.photoactivation import build_trace, fit_curve
+    from optocell.fit.forward import build_trace
+    from optocell.fit.photoactivation import fit_curve
     from optocell.fit.selection import select_models
     from optocell.params import Model
     from optocell.patterns import disc

@@ -11,7 +11,7 @@ from optocell import analytic
 from optocell.errors import InputError
 from optocell.fit.baseline import fit_baseline, fit_lp_from_decay, fit_sigma_back, read_decay_profile, resolve_lp
 from optocell.fit.data import curve_from_arrays
-from optocell.fit.photoactivation import Forward
+from optocell.fit.forward import Forward
 
 from test_fit_helpers import TOY_C, real_trace, toy_trace
 

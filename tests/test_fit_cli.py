@@ -164,7 +164,6 @@ def test_subprocess_exit_code(data_csv, tmp_path):
 
 def test_long_table_through_the_cli(capsys, tmp_path):
     """A per-cell long table: population mean ± std is built and fitted."""
-    from optocell.fit.photoactivation import sample_profile
 
     tr = real_trace(mesh_size_um=2.0, area_um2=500.0)
     tg = np.linspace(-100.0, 900.0, 1001)
@@ -173,7 +172,7 @@ def test_long_table_through_the_cli(capsys, tmp_path):
     rows = ["cell_id,condition,time_s,strain_energy_pJ,pa_time_s"]
     for k in range(5):
         sb = 2.23 * (1 + 0.05 * rng.standard_normal())
-        U = np.interp(t, tg, tr("kelvin-voigt", tg, sb, sample_profile(TRUTH, tg, 1.0)))
+        U = np.interp(t, tg, tr("kelvin-voigt", tg, sb, TRUTH.sample(tg, 1.0)))
         U *= 1 + 0.03 * rng.standard_normal(t.size)
         rows += [f"cell{k},disc,{a},{b},0" for a, b in zip(t, U)]
     p = tmp_path / "cells.csv"

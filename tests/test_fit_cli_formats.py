@@ -10,7 +10,7 @@ import pytest
 
 from optocell.activation import DoubleSigmoid
 from optocell.cli import main
-from optocell.fit.photoactivation import build_trace, sample_profile
+from optocell.fit.forward import build_trace
 from optocell.mesh import HalfPlane
 
 TRUTH = DoubleSigmoid(1.8, 79.0, 416.0, 33.0, 60.0)
@@ -28,7 +28,7 @@ def _run(capsys, argv):
 
 def _curve(trace, profile=TRUTH, seed=0, drift=0.0):
     tg = np.arange(T[0], T[-1] + 0.5, 0.5)
-    U = np.asarray(trace("kelvin-voigt", tg, SB, sample_profile(profile.with_onset(PA), tg, 0.5)))
+    U = np.asarray(trace("kelvin-voigt", tg, SB, profile.with_onset(PA).sample(tg, 0.5)))
     u = np.interp(T, tg, U) + drift * (T - PA)
     return u * (1 + 0.02 * np.random.default_rng(seed).standard_normal(T.size))
 
@@ -178,6 +178,7 @@ def test_drift_option_on_the_command_line(capsys, lab_files):
 def test_fit_select_builds_each_laws_forward_model_once(capsys, lab_files, monkeypatch):
     """`fit --select`: the fitted law's forward model is reused by the selection (one build per law)."""
     from optocell.fit import photoactivation as pa
+    from optocell.fit.forward import FIT_LAWS
 
     made = []
     init = pa.Forward.__init__
@@ -189,4 +190,4 @@ def test_fit_select_builds_each_laws_forward_model_once(capsys, lab_files, monke
     monkeypatch.setattr(pa.Forward, "__init__", counted)
     code, out, err = _run(capsys, ["fit", str(lab_files / "plain.csv"), *BASE, "--select", "--dt", "10", "--json"])
     assert code == 0, err
-    assert sorted(made) == sorted(pa.FIT_LAWS) and len(json.loads(out)["ranking"]) == 9
+    assert sorted(made) == sorted(FIT_LAWS) and len(json.loads(out)["ranking"]) == 9

@@ -37,10 +37,9 @@ def three_files(tmp_path):
     from decimal import Decimal
 
     from optocell.activation import DoubleSigmoid
-    from optocell.fit.photoactivation import sample_profile
 
     tg = np.arange(0.0, 3601.0)
-    Ug = toy_trace("kelvin-voigt", tg, 2.0, sample_profile(DoubleSigmoid(1.5, 200.0, 700.0, 60.0, 150.0, t0_s=PA), tg, 1.0))
+    Ug = toy_trace("kelvin-voigt", tg, 2.0, DoubleSigmoid(1.5, 200.0, 700.0, 60.0, 150.0, t0_s=PA).sample(tg, 1.0))
     u = np.interp(T, tg, Ug) * (1 + 0.02 * np.random.default_rng(3).standard_normal(T.size))
     pj = [Decimal(f"{e:.9g}") for e in u]
     a = _write(tmp_path, "a.csv", "time_s,strain_energy_pJ\n" + "\n".join(f"{int(t)},{e}" for t, e in zip(T, pj)))

@@ -16,7 +16,11 @@ from scipy.optimize import least_squares
 from optocell.activation import DoubleSigmoid
 from optocell.fit import stats
 from optocell.fit.data import curve_from_arrays
-from optocell.fit.photoactivation import Forward, _forward_jacobian, fit_curve, sample_profile
+from optocell.activation import profile_class
+from optocell.fit.forward import Forward
+from optocell.fit.parameters import ProfileParameters
+from optocell.fit.photoactivation import fit_curve
+from optocell.fit.solver import forward_jacobian
 from optocell.fit.selection import select_models
 
 from test_fit_helpers import toy_trace
@@ -27,7 +31,7 @@ SB = 2.0
 
 def _drifting_curve(seed: int, beta_rel: float):
     tg = np.arange(-200.0, 1200.0 + 1e-9, 1.0)
-    U = toy_trace("kelvin-voigt", tg, SB, sample_profile(TRUTH, tg, 1.0))
+    U = toy_trace("kelvin-voigt", tg, SB, TRUTH.sample(tg, 1.0))
     ts = tg[::10]
     Us = U[::10]
     beta = beta_rel * Us[0] / 1000.0
@@ -38,11 +42,9 @@ def _drifting_curve(seed: int, beta_rel: float):
 
 def _joint_reference(fit, curve):
     """The joint fit over x = [σ_back, θ, β] from the projected fit's x; its covariance."""
-    from optocell.fit.photoactivation import _Param
-
     fwd = Forward(toy_trace, fit.law, curve.time_s, fit.dt_sim_s)
     pa = fit.pa_time_s
-    spec = _Param(fit.profile_name, float(fwd.time_s[-1] - pa), fwd.dt_s, fit.baseline.sigma_back_kPa, None)
+    spec = ProfileParameters(profile_class(fit.profile_name), float(fwd.time_s[-1] - pa), fwd.dt_s, fit.baseline.sigma_back_kPa, None)
     th = spec.from_reported(fit.values)
     x0 = np.concatenate([[fit.sigma_back_kPa], th, [fit.drift.slope_pJ_per_s]])
     tau, s = fwd.time_s - pa, curve.sigma_pJ
@@ -55,7 +57,7 @@ def _joint_reference(fit, curve):
     scale = np.concatenate([[max(fit.baseline.sigma_back_kPa, 0.1)], spec.scale, [1e-3]])
 
     def jac(x):
-        J = _forward_jacobian(lambda y: resid(np.concatenate([y, x[-1:]])), x[:-1], lo[:-1], hi[:-1], scale[:-1])
+        J = forward_jacobian(lambda y: resid(np.concatenate([y, x[-1:]])), x[:-1], lo[:-1], hi[:-1], scale[:-1])
         return np.column_stack([J, tau / s])
 
     r = least_squares(resid, x0, jac=jac, bounds=(lo, hi), x_scale=scale, xtol=1e-12, ftol=1e-12, gtol=1e-12)
@@ -99,8 +101,6 @@ def test_selection_with_drift_ranks_like_the_joint_fits():
 
 
 def _profile(fit, x):
-    from optocell.fit.photoactivation import _Param
-
-    spec = _Param(fit.profile_name, float(fit.time_s[-1] - fit.pa_time_s), fit.dt_sim_s, fit.baseline.sigma_back_kPa,
+    spec = ProfileParameters(profile_class(fit.profile_name), float(fit.time_s[-1] - fit.pa_time_s), fit.dt_sim_s, fit.baseline.sigma_back_kPa,
                   None)
     return spec.profile(x[1:-1], fit.pa_time_s)

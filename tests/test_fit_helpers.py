@@ -55,7 +55,7 @@ def have_real_model() -> bool:
 
 
 def real_trace(mesh_size_um=2.0, area_um2=500.0, lp_um=2.65, motor="y", pattern="disc"):
-    from optocell.fit.photoactivation import build_trace
+    from optocell.fit.forward import build_trace
 
     return build_trace(pattern, area_um2, lp_um, motor, mesh_size_um=mesh_size_um)
 
@@ -64,11 +64,10 @@ def synthetic_curve(trace, law, profile, sigma_back, t_first=-100.0, t_last=900.
                     noise=0.02, seed=0, pa_time_s=0.0, with_std=True):
     """Energy curve simulated on a fine grid (dt) and sampled every ``every`` s with relative noise."""
     from optocell.fit.data import curve_from_arrays
-    from optocell.fit.photoactivation import sample_profile
 
     n = int(round((t_last - t_first) / dt)) + 1
     tg = np.linspace(t_first, t_last, n)
-    U = np.asarray(trace(law, tg, sigma_back, sample_profile(profile, tg, dt)), float)
+    U = np.asarray(trace(law, tg, sigma_back, profile.sample(tg, dt)), float)
     ts = np.arange(t_first, t_last + 1e-9, every)
     Us = np.interp(ts, tg, U)
     rng = np.random.default_rng(seed)

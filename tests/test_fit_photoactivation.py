@@ -12,7 +12,8 @@ from optocell.errors import InputError
 from optocell.fit import presets, stats
 from optocell.fit.baseline import fit_baseline
 from optocell.fit.data import curve_from_arrays
-from optocell.fit.photoactivation import Forward, check_law, fit_curve, fit_photoactivation, sample_profile
+from optocell.fit.forward import Forward, check_law
+from optocell.fit.photoactivation import fit_curve, fit_photoactivation
 
 from test_fit_helpers import real_trace, synthetic_curve, toy_trace
 
@@ -170,11 +171,11 @@ def test_t_rel_error_from_transform():
 def test_sample_profile_rectangular_is_area_preserving():
     tg = np.linspace(-50, 500, 551)
     p = Rectangular(1.3, 37.4, t0_s=10.2)
-    s = sample_profile(p, tg, 1.0)
+    s = p.sample(tg, 1.0)
     assert s.sum() * 1.0 == pytest.approx(1.3 * 37.4, rel=1e-12)
     assert s.max() == pytest.approx(1.3)
     # continuous in the duration
-    s2 = sample_profile(Rectangular(1.3, 37.5, t0_s=10.2), tg, 1.0)
+    s2 = Rectangular(1.3, 37.5, t0_s=10.2).sample(tg, 1.0)
     assert np.abs(s2 - s).max() == pytest.approx(1.3 * 0.1, rel=1e-9)
 
 
@@ -204,7 +205,7 @@ def test_laws():
 def test_system_built_once_and_not_in_the_loop(monkeypatch):
     """The optimizer only calls the trace; the system is built exactly once per fit."""
     import optocell.system as S
-    from optocell.fit.photoactivation import build_trace
+    from optocell.fit.forward import build_trace
 
     calls = {"build": 0}
     orig = S.build_system

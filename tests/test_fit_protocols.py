@@ -15,7 +15,8 @@ import pytest
 from optocell.activation import DoubleSigmoid, PulseTrain
 from optocell.fit.data import curve_from_arrays
 from optocell.fit.diagnostics import residual_diagnostics
-from optocell.fit.photoactivation import build_trace, fit_curve
+from optocell.fit.forward import build_trace
+from optocell.fit.photoactivation import fit_curve
 from optocell.mesh import HalfPlane
 
 from test_fit_helpers import real_trace, synthetic_curve

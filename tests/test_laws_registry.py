@@ -8,7 +8,7 @@ import sys
 import textwrap
 from pathlib import Path
 
-from optocell.fit.photoactivation import EXCLUDED_LAWS, FIT_LAWS
+from optocell.fit.forward import EXCLUDED_LAWS, FIT_LAWS
 from optocell.laws import LAW_CLASSES
 
 SRC = Path(__file__).resolve().parents[1] / "src"
@@ -38,7 +38,7 @@ def test_a_law_registered_in_laws_is_fittable_everywhere():
                 return np.full_like(kappa, tau), np.ones_like(kappa), -1.0
 
         laws.LAW_CLASSES["retarded"] = Retarded
-        from optocell.fit.photoactivation import FIT_LAWS, check_law
+        from optocell.fit.forward import FIT_LAWS, check_law
         from optocell.fit.selection import select_models
         from optocell.specs import table as T
         import inspect

@@ -85,7 +85,8 @@ def test_protocol_order_does_not_matter(system):
 def test_fit_same_after_other_runs(system):
     """One photoactivation fit, cold and after the cache was grown by other protocols."""
     from optocell.fit.data import curve_from_arrays
-    from optocell.fit.photoactivation import fit_curve, system_trace
+    from optocell.fit.forward import system_trace
+    from optocell.fit.photoactivation import fit_curve
 
     trace = system_trace(system)
     tg = np.arange(-300.0, 1500.0 + 1e-9, 1.0)

@@ -60,14 +60,14 @@ def test_fit_dt_far_coarser_than_the_data_is_refused_naming_dt(tmp_path, capsys)
 
 
 def test_fit_dt_coarser_than_the_data_warns_naming_dt(tmp_path, caplog):
-    from optocell.fit import photoactivation as pa
+    from optocell.fit import forward as pa
 
     pa._DT_WARNED.clear()
-    with caplog.at_level(logging.WARNING, logger="optocell.fit.photoactivation"):
-        pa._check_dt(20.0, [10.0 * i for i in range(40)])
-        pa._check_dt(20.0, [10.0 * i for i in range(40)])
+    with caplog.at_level(logging.WARNING, logger="optocell.fit.forward"):
+        pa.check_dt(20.0, [10.0 * i for i in range(40)])
+        pa.check_dt(20.0, [10.0 * i for i in range(40)])
     assert caplog.text.count("dt: 20 s is coarser than the data interval 10 s") == 1
-    pa._check_dt(1.0, [0.1 * i for i in range(40)])  # the default step is never refused
+    pa.check_dt(1.0, [0.1 * i for i in range(40)])  # the default step is never refused
 
 
 def test_fit_needing_stresses_beyond_the_range_is_refused_naming_lp(tmp_path, capsys):

@@ -109,7 +109,8 @@ def fit_step(out, h, say, tc, system, p, prof, seed: int) -> dict:
     """3. The time course sampled every 10 s with 2 % noise, fitted back (what ``optocell fit`` writes)."""
     from ..fit.data import curve_from_arrays, write_curve_csv
     from ..fit.outputs import fit_columns, fit_document, fit_figures, write_fit_outputs
-    from ..fit.photoactivation import fit_curve, system_trace
+    from ..fit.forward import system_trace
+    from ..fit.photoactivation import fit_curve
     from ..io.provenance import software_versions
 
     say("3. fit: the curve sampled every 10 s with 2 % noise, fitted back")

@@ -18,7 +18,10 @@ from typing import Optional, Sequence
 import numpy as np
 
 from ..activation import PROFILE_NAMES
-from .photoactivation import EXCLUDED_LAWS, FIT_LAWS, Forward, PAFit, check_law, check_profile, fit_photoactivation
+from .forward import EXCLUDED_LAWS, FIT_LAWS, Forward, check_law
+from .parameters import check_profile
+from .photoactivation import StressRangeError, fit_photoactivation
+from .result import PAFit
 
 log = logging.getLogger(__name__)
 
@@ -97,8 +100,8 @@ def select_models(curve, trace, laws: Sequence[str] = FIT_LAWS, profiles: Sequen
     for law in laws:
         fwd, base = (forwards or {}).get(law, (None, None))
         for prof in profiles:
-            if (law, prof) in done:
-                fits.append(done[(law, prof)])
+            if (law, prof.name) in done:
+                fits.append(done[(law, prof.name)])
                 continue
             try:
                 if fwd is None:
@@ -107,19 +110,17 @@ def select_models(curve, trace, laws: Sequence[str] = FIT_LAWS, profiles: Sequen
                                         decay=decay, drift=drift)
                 kw.setdefault("quiet", True)
                 fits.append(fit_photoactivation(curve, fwd, prof, baseline=base,
-                                                start=(starts or {}).get(prof), drift=drift, **kw))
+                                                start=(starts or {}).get(prof.name), drift=drift, **kw))
             except (ArithmeticError, ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
                 from ..errors import InputError
-
-                from .photoactivation import StressRangeError
 
                 if isinstance(exc, InputError) and not isinstance(exc, StressRangeError):
                     raise
                 out_of_range = exc if isinstance(exc, StressRangeError) else out_of_range
                 log.warning("selection: %s + %s failed: %s", law, prof, exc)
-                failed.append({"model": law, "profile": prof, "error": f"{type(exc).__name__}: {exc}"})
+                failed.append({"model": law, "profile": prof.name, "error": f"{type(exc).__name__}: {exc}"})
             if progress is not None:
-                progress(law, prof)
+                progress(law, prof.name)
     if not fits:
         if out_of_range is not None:
             raise out_of_range

@@ -38,7 +38,8 @@ def _motor_spec(result, mode_motor: str):
 def fit_dynamic(result, prep, maps, law: str, profile: str, pa_time_s=None) -> dict:
     """The ``dynamic`` block of map_fit.json (module docstring)."""
     from ..fit.data import curve_from_arrays
-    from ..fit.photoactivation import build_trace, fit_curve
+    from ..fit.forward import build_trace
+    from ..fit.photoactivation import fit_curve
     from ..static import solve_static
     from ..system import build_system
 

@@ -102,17 +102,12 @@ def parse_onsets(text) -> Optional[tuple]:
 
 
 def build_profile(v: dict):
-    name = v["profile"]
-    if name == "none":
-        return act.NoActivation()
-    params = {"sigma0_kPa": v["sigma0"], "t_act_s": v["t_act"], "t0_s": v["t0"]}
-    if name in ("exponential", "double-sigmoid"):
-        params.update(tau_act_s=v["tau_act"], tau_rel_s=v["tau_rel"])
-    if name == "double-sigmoid":
-        params["t_rel_s"] = v["t_rel"]
-    prof = act.make_profile(name, **params)
+    """The PA profile of ``profile`` with the class's own parameters: each spec value's name is
+    the parameter's without its unit (``sigma0_kPa`` ← ``sigma0``, ``t0_s`` ← ``t0``)."""
+    cls = act.profile_class(v["profile"])
+    prof = cls.from_params({f: v[f.rsplit("_", 1)[0]] for f in cls.parameter_names(onset=True)})
     onsets = parse_onsets(v.get("pulse_onsets"))
-    if onsets:  # (finite: a NaN onset used to surface later as a --t0 error)
+    if onsets and not isinstance(prof, act.NoActivation):  # (finite: a NaN onset used to surface later as a --t0 error)
         prof = act.PulseTrain(tuple(prof.with_onset(t) for t in onsets))
     return prof
 

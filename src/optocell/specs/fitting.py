@@ -166,7 +166,8 @@ def fit_settings(run, decay=None) -> tuple:
     """``(FitOptions, DecayFit or None)``: as :func:`fit_options`, plus the decay-profile fit
     that gave l_p (if any)."""
     from ..fit import presets
-    from ..fit.photoactivation import check_law, check_profile
+    from ..fit.forward import check_law
+    from ..fit.parameters import check_profile
     from .build import parse_onsets
 
     v = run.values()
@@ -175,7 +176,7 @@ def fit_settings(run, decay=None) -> tuple:
     if v["motor"] is None and (v.get("pattern_file") or v.get("pattern_image")):
         motor = "default"  # the file's own default motor (isotropic unless the file says otherwise)
     law = check_law(v["model"])
-    prof = check_profile(v["profile"])
+    prof = check_profile(v["profile"]).name
     explicit = run.origin("lp") in ("given", "config")
     if explicit and v["lp"] is not None and (decay is not None or v.get("decay")):
         raise InputError("lp: give either an l_p or a decay profile (decay), not both")
@@ -248,7 +249,7 @@ def fit_trace(opts: FitOptions):
     """The energy trace of the system a fit uses: every model option (cell, substrate,
     adhesion, l_p), the pattern (and its options) and motor, the PA orientation, the mesh and a
     local PA region."""
-    from ..fit.photoactivation import build_trace
+    from ..fit.forward import build_trace
     from . import build as B
 
     v = fit_system_values(opts)
