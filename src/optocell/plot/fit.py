@@ -9,8 +9,12 @@ from __future__ import annotations
 
 import numpy as np
 
-_LAW_COLORS = {"elastic": "tab:blue", "kelvin-voigt": "tab:red", "maxwell": "tab:green"}
-_PROFILE_ORDER = ("rectangular", "exponential", "double-sigmoid")
+from ..activation import PROFILE_NAMES
+from ..laws import LAWS
+
+#: one colour per law, in name order (elastic blue, kelvin-voigt red, maxwell green, ...)
+_LAW_COLORS = dict(zip(sorted(LAWS), ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:brown")))
+_PROFILE_ORDER = PROFILE_NAMES
 
 
 def _new_axes(ax, nrows=1, ncols=1, figsize=(6.0, 4.0)):

@@ -25,7 +25,12 @@ class Rule(NamedTuple):
 
 
 def _profile_none(v: dict) -> bool:
-    return str(v.get("profile", "")).strip().lower() in ("none", "no", "off")
+    from ..activation import NoActivation, profile_class
+
+    try:
+        return profile_class(v.get("profile", "")) is NoActivation
+    except InputError:
+        return False
 
 
 RULES = [
