@@ -190,9 +190,9 @@ class _Profile:
 
     # -- construction --------------------------------------------------------------------
     @classmethod
-    def parameter_names(cls) -> tuple[str, ...]:
-        """Free parameters (without ``t0_s``), in constructor order."""
-        return tuple(f.name for f in fields(cls) if f.name != "t0_s")
+    def parameter_names(cls, onset: bool = False) -> tuple[str, ...]:
+        """Free parameters in constructor order; ``t0_s`` (the onset) only with ``onset``."""
+        return tuple(f.name for f in fields(cls) if onset or f.name != "t0_s")
 
     @classmethod
     def from_params(cls, params: Mapping):

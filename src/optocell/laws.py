@@ -265,7 +265,7 @@ class Law:
     fluid: ClassVar[bool] = False  # no steady state: start at rest with a run-in
     history: ClassVar[bool] = False  # carries the Maxwell history field w
     #: why a measured strain-energy curve cannot be fitted with this law ("": it can; the fit's
-    #: list of laws, ``optocell.fit.photoactivation.FIT_LAWS``, follows from it)
+    #: list of laws, ``optocell.fit.forward.FIT_LAWS``, follows from it)
     fit_excluded: ClassVar[str] = ""
 
     def __repr__(self) -> str:

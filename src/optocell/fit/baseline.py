@@ -258,7 +258,7 @@ def fit_sigma_back(energy_pJ, unit_pJ, sigma_pJ=None) -> tuple[float, float, flo
 def fit_baseline(curve, forward, lp_um: Optional[float] = None, lp_stderr_um: Optional[float] = None,
                  lp_source: str = "given", decay: Optional[DecayFit] = None, drift: str = "none") -> BaselineFit:
     """σ_back of ``curve`` from its pre-PA frames with the forward model ``forward``
-    (a :class:`~optocell.fit.photoactivation.Forward`, which holds U_unit on the data times);
+    (a :class:`~optocell.fit.forward.Forward`, which holds U_unit on the data times);
     ``drift="linear"``: σ_back² and a linear drift of U_s fitted together (:mod:`.drift`)."""
     from .drift import Drift, check_drift, fit_level_and_drift
 

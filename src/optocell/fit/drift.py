@@ -9,7 +9,7 @@ model energy becomes
 with the slope β [pJ/s] fitted *jointly* with the PA parameters. β enters the residuals linearly
 with a constant column, so it is eliminated by variable projection: for fixed (σ_back, PA
 parameters) the best β is a one-column linear least squares, and the nonlinear search runs
-without it (``photoactivation._polish``); the result is the joint minimum, and the reported
+without it (:func:`optocell.fit.solver.polish`); the result is the joint minimum, and the reported
 errors come from the full Jacobian (all parameters, β's column exact). The reference time is the PA onset, so σ_back is the
 background stress at PA onset and the drift is zero there. The baseline stage (pre-PA frames)
 fits σ_back² and β together by weighted linear least squares, which gives the starting value

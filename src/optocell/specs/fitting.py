@@ -5,7 +5,7 @@ One resolution for ``fit``, every condition of a ``batch`` and the library: defa
 
 * motor unset → the pattern's own (:func:`optocell.fit.presets.default_motor`: ``y`` for
   discs and donuts, ``default`` = Eq. 31 for the hazard);
-* the law and profile must be fittable (:func:`optocell.fit.photoactivation.check_law`);
+* the law and profile must be fittable (:func:`optocell.fit.forward.check_law`);
 * l_p: given (a number, or ``series``: the effective l_p of 1/Y = 1/Y_s + 1/Y_a of the
   model the fit builds), or fitted from a decay profile, or the preset's; an explicit l_p
   and a decay profile together are an error;
