@@ -216,6 +216,16 @@ class _Profile:
         object.__setattr__(obj, "t0_s", float(t0_s))
         return obj
 
+    @classmethod
+    def unchecked_batch(cls, t0_s: float, rows: np.ndarray) -> "_Profile":
+        """k profiles at once: each parameter a column (k, 1) of ``rows`` (k, p), so that
+        ``sample`` on a time grid (N,) gives (k, N) (the fit's vectorised finite differences)."""
+        obj = object.__new__(cls)
+        for i, k in enumerate(cls.parameter_names()):
+            object.__setattr__(obj, k, rows[:, i:i + 1])
+        object.__setattr__(obj, "t0_s", float(t0_s))
+        return obj
+
     # -- fit parametrisation (identity by default) ---------------------------------------
     @classmethod
     def fit_from_internal(cls, th: np.ndarray) -> np.ndarray:
@@ -347,7 +357,7 @@ class Exponential(_Profile, register=True):
         tp = t - self.t0_s
         rising = -np.expm1(-np.clip(tp, 0.0, None) / self.tau_act_s)
         decay = np.exp(-np.clip(tp - self.t_act_s, 0.0, None) / self.tau_rel_s)
-        reached = -math.expm1(-self.t_act_s / self.tau_act_s)
+        reached = -np.expm1(-self.t_act_s / self.tau_act_s)  # (numpy: also on parameter columns)
         out = np.where(tp < 0.0, 0.0, np.where(tp <= self.t_act_s, rising, reached * decay)) * self.sigma0_kPa
         return _ret(out, scalar)
 

@@ -62,6 +62,18 @@ class ProfileParameters:
             return one
         return PulseTrain(tuple(one.with_onset(t0 + o) for o in self.offsets))
 
+    def sample_batch(self, TH: np.ndarray, t0: float, t: np.ndarray, dt: float) -> np.ndarray:
+        """σ_act (k, N) of the k parameter rows of TH on the times t: one vectorised evaluation
+        where the profile class broadcasts over parameter columns, else row by row."""
+        if self.offsets is None:
+            try:
+                out = np.asarray(self.cls.unchecked_batch(t0, self.cls.fit_from_internal(TH.T).T).sample(t, dt))
+                if out.shape == (TH.shape[0], t.size):
+                    return out
+            except (TypeError, ValueError):  # a class whose formulas take scalars only
+                pass
+        return np.array([self.profile(th, t0).sample(t, dt) for th in TH])
+
     def guesses(self, features: dict) -> list[np.ndarray]:
         """Starting points from features of the quasi-static stress estimate, clipped inside."""
         return [self.clip(th) for th in self.cls.fit_guesses(features)]
