@@ -87,3 +87,46 @@ def test_the_profile_lookup_is_one_function_for_every_spelling():
         check_profile("none")
     with pytest.raises(InputError, match=r"^profile: unknown PA profile 'pulse-train'; choose one of .*, none$"):
         profile_class("pulse-train")
+
+
+def _drift_problem(trace):
+    from test_fit_drift_projection import _drifting_curve
+
+    from optocell.fit.baseline import fit_baseline
+    from optocell.fit.parameters import layout
+
+    curve, _ = _drifting_curve(0, -0.15)
+    fwd = Forward(trace, "kelvin-voigt", curve.time_s)
+    base = fit_baseline(curve, fwd, lp_um=2.65, drift="linear")
+    spec = ProfileParameters(DoubleSigmoid, float(fwd.time_s[-1]), fwd.dt_s, base.sigma_back_kPa)
+    prob = layout(curve, fwd, spec, base, True, True)
+    y = np.concatenate([[base.sigma_back_kPa * 1.01], spec.from_reported(
+        {"sigma0_kPa": 1.4, "t_act_s": 90.0, "t_rel_s": 380.0, "tau_act_s": 25.0, "tau_rel_s": 70.0})])
+
+    def model_resid(y):
+        return (fwd.energy_data(y[0], spec.profile(y[1:], curve.pa_time_s)) - prob.U) / prob.s
+
+    n = y.size
+    return prob, y, model_resid, prob.lower[:n], prob.upper[:n], prob.xscale[:n]
+
+
+def test_sigma_back_and_sigma0_columns_come_exactly_from_the_quadratic_form():
+    from optocell.fit.solver import forward_jacobian, model_jacobian
+
+    prob, y, mr, lo, hi, xs = _drift_problem(toy_trace)
+    assert prob.forward.stress_quadratic()
+    J = model_jacobian(mr, y, lo, hi, xs, prob)
+    Jc = np.column_stack([(mr(y + 1e-4 * xs[i] * e) - mr(y - 1e-4 * xs[i] * e)) / (2e-4 * xs[i])
+                          for i, e in enumerate(np.eye(y.size))])  # central differences: exact for quadratics
+    rel = np.max(np.abs(J - Jc), axis=0) / np.max(np.abs(Jc), axis=0)
+    assert np.all(rel[:2] < 1e-8) and np.all(rel[2:] < 1e-4)
+    assert np.array_equal(J[:, 2:], forward_jacobian(lambda z: mr(np.concatenate([y[:1], z])), y[1:], lo[1:], hi[1:],
+                                                     xs[1:])[:, 1:])
+
+
+def test_a_trace_that_is_not_quadratic_in_the_stresses_keeps_finite_differences():
+    def cubic(law, t, sb, sa):
+        return toy_trace(law, t, sb, sa) * (1.0 + 0.01 * (sb + np.asarray(sa)))
+
+    prob, y, mr, lo, hi, xs = _drift_problem(cubic)
+    assert not prob.forward.stress_quadratic()

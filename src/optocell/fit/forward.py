@@ -169,6 +169,24 @@ class Forward:
             self._ratios = (uba / ubb, uaa / ubb) if ubb > 0 else (1.0, 1.0)
         return self._ratios
 
+    def stress_quadratic(self) -> bool:
+        """Whether U is a quadratic form of (σ_back, σ_act), U(λσb, λσa) = λ² U(σb, σa) and
+        quadratic along σa (checked once on this grid, to 1e-9 of the energies; four runs not
+        counted in ``n_evals``): true of every linear law from equilibrium or rest. The solver
+        then takes the σ_back and σ0 columns of its Jacobian from the form (:mod:`.solver`)."""
+        if not hasattr(self, "_quadratic"):
+            sa = np.linspace(0.0, 1.0, self.t_grid.size)
+
+            def U(sb, k):
+                return np.asarray(self.trace(self.law, self.t_grid, sb, k * sa), dtype=float)
+
+            u0, u1, u2, u3, h = U(1.0, 0.0), U(1.0, 1.0), U(1.0, 2.0), U(1.0, 3.0), U(2.0, 2.0)
+            tol = 1e-9 * max(float(np.max(np.abs([u0, u1, u2, u3]))), 1e-300)
+            self._quadratic = bool(np.max(np.abs(u3 - 3.0 * u2 + 3.0 * u1 - u0)) <= tol
+                                   and np.max(np.abs(h - 4.0 * u1)) <= 4.0 * tol
+                                   and np.max(np.abs(u0 - self.unit_grid)) <= tol)
+        return self._quadratic
+
     def at_data(self, U_grid: np.ndarray) -> np.ndarray:
         return U_grid[self._i] * (1.0 - self._w) + U_grid[self._i + 1] * self._w
 

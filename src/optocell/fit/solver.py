@@ -13,7 +13,7 @@ from .parameters import Layout
 
 log = logging.getLogger(__name__)
 
-__all__ = ["polish", "DriftProjection", "drift_result", "forward_jacobian"]
+__all__ = ["polish", "DriftProjection", "drift_result", "model_jacobian", "forward_jacobian"]
 
 
 def polish(prob: Layout, starts: list, max_nfev: int):
@@ -42,8 +42,10 @@ def polish(prob: Layout, starts: list, max_nfev: int):
     proj = DriftProjection(prob.tau / prob.s) if prob.nd else None
     resid = model_resid if proj is None else (lambda y: proj.apply(model_resid(y)))
 
+    quadratic = bool(prob.nb) and fwd.stress_quadratic()
+
     def jac(y):
-        J = forward_jacobian(model_resid, y, lo, hi, xs)
+        J = model_jacobian(model_resid, y, lo, hi, xs, prob if quadratic else None)
         return J if proj is None else proj.apply(J)
 
     best, best_label, nfev = None, None, 0
@@ -58,7 +60,7 @@ def polish(prob: Layout, starts: list, max_nfev: int):
         if best is None or r.cost < best.cost:
             best, best_label = r, label
     if proj is not None:
-        best = drift_result(best, model_resid, proj, lo, hi, xs)
+        best = drift_result(best, model_resid, proj, lo, hi, xs, prob if quadratic else None)
         nfev += n_nl + 1
     return best, best_label, nfev
 
@@ -79,7 +81,7 @@ class DriftProjection:
         return r + (self.c * b if r.ndim == 1 else np.outer(self.c, b))
 
 
-def drift_result(best, model_resid, proj: DriftProjection, lo, hi, xs):
+def drift_result(best, model_resid, proj: DriftProjection, lo, hi, xs, quadratic=None):
     """The projected fit as the joint one: x = [y, β(y)], the residuals at it and the full
     Jacobian [J_model, τ/s] (all parameters, for the reported errors)."""
     y = best.x
@@ -88,13 +90,39 @@ def drift_result(best, model_resid, proj: DriftProjection, lo, hi, xs):
     best.x = np.concatenate([y, [beta]])
     best.fun = m + beta * proj.c
     best.cost = 0.5 * float(best.fun @ best.fun)
-    best.jac = np.column_stack([forward_jacobian(model_resid, y, lo, hi, xs), proj.c])
+    best.jac = np.column_stack([model_jacobian(model_resid, y, lo, hi, xs, quadratic), proj.c])
     return best
 
 
-def forward_jacobian(fun, x, lower, upper, scale, rel: float = 1e-6) -> np.ndarray:
+def model_jacobian(model_resid, y, lo, hi, xs, quadratic=None) -> np.ndarray:
+    """Jacobian of the model residuals at y = [σ_back, σ0, ...]: finite differences, except, when
+    ``quadratic`` (the :class:`~.parameters.Layout` of a fit with σ_back free whose forward model
+    is a quadratic form of the stresses, ``Forward.stress_quadratic``), the σ_back and σ0 columns.
+
+    Every profile is σ0 × a shape, so at each data time U = a σb² + 2 b σb σ0 + c σ0² with a the
+    known unit energy: U at y and at the σ0 difference step give b and c, hence both columns
+    exactly, from one model run instead of two."""
+    if quadratic is None or not (y[0] > 0 and y[1] > 1e-9 * xs[1]):
+        return forward_jacobian(model_resid, y, lo, hi, xs)
+    steps: list = []
+    J = np.empty((quadratic.U.size, y.size))
+    J[:, 1:] = forward_jacobian(lambda z: model_resid(np.concatenate([y[:1], z])), y[1:], lo[1:], hi[1:], xs[1:],
+                                steps=steps)
+    sb, s0, h = float(y[0]), float(y[1]), steps[0]
+    ratio = quadratic.forward.unit_data / quadratic.s  # a/s: σ_back alone, per unit σb²
+    rest = model_resid(y) + quadratic.U / quadratic.s - ratio * sb * sb  # (2 b σb σ0 + c σ0²)/s
+    rest_h = rest + h * J[:, 1]  # the same at σ0 + h
+    c = (rest_h / (s0 + h) - rest / s0) / h
+    u = rest / s0 - s0 * c  # 2 b σb / s
+    J[:, 1] = u + 2.0 * c * s0
+    J[:, 0] = 2.0 * ratio * sb + u * s0 / sb
+    return J
+
+
+def forward_jacobian(fun, x, lower, upper, scale, rel: float = 1e-6, steps: list = None) -> np.ndarray:
     """One-sided finite-difference Jacobian with steps ``rel · max(|x_i|, scale_i)`` (absolute
-    steps that stay finite at x_i = 0), stepping away from the nearer bound."""
+    steps that stay finite at x_i = 0), stepping away from the nearer bound (``steps``: a list
+    that receives them)."""
     f0 = fun(x)
     J = np.empty((f0.size, x.size))
     for i in range(x.size):
@@ -104,4 +132,6 @@ def forward_jacobian(fun, x, lower, upper, scale, rel: float = 1e-6) -> np.ndarr
         xp = x.copy()
         xp[i] = x[i] + h
         J[:, i] = (fun(xp) - f0) / h
+        if steps is not None:
+            steps.append(h)
     return J
