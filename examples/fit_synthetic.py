@@ -25,7 +25,8 @@ import numpy as np
 
 from optocell.fit import presets
 from optocell.fit.data import curve_from_arrays, read_curve, write_curve_csv
-from optocell.fit.photoactivation import build_trace, fit_curve, sample_profile
+from optocell.fit.forward import build_trace
+from optocell.fit.photoactivation import fit_curve
 from optocell.fit.selection import select_models
 from optocell.io.atomic import write_csv, write_json
 from optocell.plot.fit import plot_fit_summary, plot_selection, save
@@ -36,7 +37,7 @@ def simulate(preset: str, mesh_size_um: float, seed: int = 0):
     trace = build_trace(p["pattern"], p["area_um2"], p["lp_um"], p["motor"], mesh_size_um=mesh_size_um)
     prof = presets.profile(preset)
     tg = np.linspace(-100.0, 900.0, 4001)  # fine step 0.25 s
-    U = trace(p["model"], tg, p["sigma_back_kPa"], sample_profile(prof, tg, tg[1] - tg[0]))
+    U = trace(p["model"], tg, p["sigma_back_kPa"], prof.sample(tg, tg[1] - tg[0]))
     t = np.arange(-100.0, 900.1, 10.0)
     Us = np.interp(t, tg, U)
     rng = np.random.default_rng(seed)

@@ -125,6 +125,3 @@ def identifiability(names: Sequence[str], x, lower=None, upper=None, stderr=None
             if np.isfinite(c[i, j]) and abs(c[i, j]) > corr_limit:
                 out.append(f"{names[i]}, {names[j]}: correlation {c[i, j]:+.3f} (not separately identifiable)")
     return out
-
-
-from ..io.provenance import software_versions  # noqa: E402,F401  (one implementation, re-exported)
