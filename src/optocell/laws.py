@@ -265,7 +265,7 @@ class Law:
     fluid: ClassVar[bool] = False  # no steady state: start at rest with a run-in
     history: ClassVar[bool] = False  # carries the Maxwell history field w
     #: why a measured strain-energy curve cannot be fitted with this law ("": it can; the fit's
-    #: list of laws, ``optocell.fit.photoactivation.FIT_LAWS``, follows from it)
+    #: list of laws, ``optocell.fit.forward.FIT_LAWS``, follows from it)
     fit_excluded: ClassVar[str] = ""
 
     def __repr__(self) -> str:
@@ -485,7 +485,6 @@ LAW_ALIASES = {
     "viscous-fluid": "viscous",
     "fluid": "viscous",
 }
-ALIASES = LAW_ALIASES  # former name
 
 
 def canonical_law(name) -> str:
@@ -493,6 +492,40 @@ def canonical_law(name) -> str:
     if isinstance(name, Law):
         return name.name
     return canonical_choice(name, "model", LAW_CLASSES, LAW_ALIASES)
+
+
+def fit_laws() -> tuple:
+    """The laws a curve can be fitted with (Section 2), in name order: every class of
+    :data:`LAW_CLASSES` whose ``fit_excluded`` is empty (also ``laws.FIT_LAWS``)."""
+    return tuple(sorted(n for n, c in LAW_CLASSES.items() if not c.fit_excluded))
+
+
+def excluded_laws() -> dict:
+    """The laws excluded from fitting, with the reason (also ``laws.EXCLUDED_LAWS``)."""
+    return {n: f"excluded: {c.fit_excluded}" for n, c in LAW_CLASSES.items() if c.fit_excluded}
+
+
+def __getattr__(name):
+    # FIT_LAWS / EXCLUDED_LAWS are read when imported, so a law class registered before counts
+    if name == "FIT_LAWS":
+        return fit_laws()
+    if name == "EXCLUDED_LAWS":
+        return excluded_laws()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def fittable_law(name) -> str:
+    """The canonical name of a law a curve can be fitted with (aliases of :data:`LAW_ALIASES`);
+    a law whose class sets ``fit_excluded`` (the viscous fluid) or an unknown name →
+    ``InputError`` naming ``model``. The one check, for the option layer and the fits."""
+    try:
+        key = canonical_law(name)
+    except InputError:
+        raise InputError(f"model: unknown model {name!r}; choose one of {', '.join(fit_laws())}") from None
+    excluded = excluded_laws()
+    if key in excluded:
+        raise InputError(f"model: {key} cannot be fitted; {excluded[key]}")
+    return key
 
 
 def get_law(name) -> Law:
