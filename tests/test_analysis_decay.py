@@ -60,7 +60,7 @@ def test_off_centre_polygon_and_mask_outlines_agree():
 
 def test_readers_and_irregular_grids(tmp_path):
     x, y, ux, uy = displacement_field(half_width_um=10.0)
-    from optocell.io.atomic import write_csv
+    from optocell.io.jsoncsv import write_csv
 
     write_csv(tmp_path / "d.csv", {"x_um": x, "y_um": y, "ux_um": ux, "uy_um": uy})
     np.save(tmp_path / "d.npy", np.c_[x, y, ux, uy])

@@ -16,7 +16,7 @@ from optocell.batch.cells import (CELL_COLUMNS, PARAMETERS, read_cells, read_cel
                                   write_synthetic_cells)
 from optocell.cli import main as _main
 from optocell.errors import InputError
-from optocell.io.atomic import write_csv
+from optocell.io.jsoncsv import write_csv
 
 OPTS = dict(pattern="disc", area_um2=500.0, lp_um=2.65, motor="y", mesh_size_um=2.0)
 CLI_OPTS = ["--pattern", "disc", "--area", "500", "--lp", "2.65", "--motor", "y", "--model", "kelvin-voigt",

@@ -20,8 +20,8 @@ import pytest
 
 from optocell.cli import main
 from optocell.errors import InputError
-from optocell.io import atomic
-from optocell.io.atomic import MANIFEST
+from optocell.io import atomic, outdir
+from optocell.io.outdir import MANIFEST
 
 SRC = str(Path(__file__).resolve().parents[1] / "src")
 ANALYTIC = ["analytic", "--area", "1000", "--lp", "4", "--sigma-back", "4"]
@@ -38,7 +38,7 @@ def err_line(capsys) -> str:
 
 
 def _write(out, names: dict, command="test", overwrite=True):
-    with atomic.staged_dir(out, command, overwrite=overwrite) as tmp:
+    with outdir.staged_dir(out, command, overwrite=overwrite) as tmp:
         for name, text in names.items():
             (tmp / name).parent.mkdir(parents=True, exist_ok=True)
             (tmp / name).write_text(text)
@@ -110,7 +110,7 @@ def test_pattern_export_through_a_symlink_keeps_the_link(tmp_path):
 # ------------------------------------------------------------------------- item 4
 PUBLISH = textwrap.dedent("""
     import sys
-    from optocell.io.atomic import staged_dir
+    from optocell.io.outdir import staged_dir
     with staged_dir(".", "test", overwrite=True) as tmp:
         for name in ("energy.csv", "summary.json", "fields.xdmf"):
             (tmp / name).write_text(sys.argv[1])
@@ -136,7 +136,7 @@ def test_sigkill_while_publishing_into_the_working_folder(tmp_path, point):
     if man.get("complete"):  # a complete manifest always describes the files beside it
         assert state == old
     assert state["notes.txt"] == "mine"
-    atomic.claim_output(out, "test", overwrite=True)  # the next run into the folder finishes the job
+    outdir.claim_output(out, "test", overwrite=True)  # the next run into the folder finishes the job
     atomic.release_all_outputs()
     man = json.loads((out / MANIFEST).read_text())
     assert man["complete"] and set(man["files"]) == set(files(out)) - {MANIFEST, "notes.txt"}
@@ -146,7 +146,7 @@ def test_sigkill_while_publishing_into_the_working_folder(tmp_path, point):
 
 SWAP = textwrap.dedent("""
     import sys
-    from optocell.io.atomic import staged_dir
+    from optocell.io.outdir import staged_dir
     with staged_dir(sys.argv[2], "test", overwrite=True) as tmp:
         for name in ("energy.csv", "summary.json"):
             (tmp / name).write_text(sys.argv[1])
@@ -164,7 +164,7 @@ def test_sigkill_around_the_one_rename(tmp_path, point):
     assert state in ({"energy.csv": "old", "summary.json": "old"}, {"energy.csv": "new", "summary.json": "new"})
     man = json.loads((out / MANIFEST).read_text())
     assert man["complete"] and set(man["files"]) == set(state)
-    atomic.claim_output(out, "test", overwrite=True)  # the dead run's staging folder goes
+    outdir.claim_output(out, "test", overwrite=True)  # the dead run's staging folder goes
     atomic.release_all_outputs()
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
 
@@ -196,7 +196,7 @@ def test_lock_is_on_the_resolved_folder(tmp_path):
     link.symlink_to(a, target_is_directory=True)
     holder = textwrap.dedent("""
         import sys, time
-        from optocell.io.atomic import claim_output
+        from optocell.io.outdir import claim_output
         claim_output(sys.argv[1], "test")
         print("ready", flush=True)
         time.sleep(30)
@@ -206,7 +206,7 @@ def test_lock_is_on_the_resolved_folder(tmp_path):
     try:
         assert p.stdout.readline().strip() == "ready"
         with pytest.raises(InputError, match="in use by another optocell run"):
-            atomic.claim_output(link, "test")
+            outdir.claim_output(link, "test")
     finally:
         p.kill()
         p.wait()

@@ -178,7 +178,8 @@ def test_read_cells_terminates_for_colliding_ids(tmp_path):
 
 def test_resume_does_not_read_its_own_output(tmp_path):
     from optocell.batch.celldata import read_cells
-    from optocell.io.atomic import staged_dir, write_text
+    from optocell.io.atomic import write_text
+    from optocell.io.outdir import staged_dir
 
     data = tmp_path / "data"
     data.mkdir()

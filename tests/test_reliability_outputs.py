@@ -17,8 +17,8 @@ import pytest
 
 from optocell.cli import main
 from optocell.errors import InputError
-from optocell.io import atomic
-from optocell.io.atomic import MANIFEST
+from optocell.io import atomic, jsoncsv, outdir
+from optocell.io.outdir import MANIFEST
 
 ANALYTIC = ["analytic", "--area", "1000", "--lp", "4", "--sigma-back", "4"]
 SIM = ["simulate", "--mesh-size", "3", "--t-end", "60", "--no-progress"]
@@ -42,7 +42,7 @@ def no_hidden_leftovers(parent: Path):
 # ----------------------------------------------------------------------------- item 1: lock
 HOLDER = textwrap.dedent("""
     import sys, time
-    from optocell.io.atomic import claim_output
+    from optocell.io.outdir import claim_output
     claim_output(sys.argv[1], "test")
     print("ready", flush=True)
     time.sleep(60)
@@ -90,8 +90,8 @@ def test_lock_is_released_when_the_holder_dies(tmp_path, capsys):
 
 def test_claims_are_reentrant_in_one_process(tmp_path):
     out = tmp_path / "o"
-    a = atomic.claim_output(out)
-    b = atomic.claim_output(out)
+    a = outdir.claim_output(out)
+    b = outdir.claim_output(out)
     assert a == b
     atomic.release_output(out)
     assert a in atomic._LOCKS
@@ -142,7 +142,7 @@ def test_overwrite_keeps_unknown_files(tmp_path):
     out = tmp_path / "mine"
     out.mkdir()
     (out / "notes.txt").write_text("my notes")
-    with atomic.staged_dir(out, "test", overwrite=True) as tmp:
+    with outdir.staged_dir(out, "test", overwrite=True) as tmp:
         atomic.write_text(tmp / "a.txt", "new")
     assert files(out) == {"notes.txt", "a.txt", MANIFEST}
     assert (out / "notes.txt").read_text() == "my notes"
@@ -195,7 +195,7 @@ def test_target_name_taken_by_a_folder(tmp_path):
     f = tmp_path / "file"
     f.write_text("x")
     with pytest.raises(InputError, match=r"^out: .* is not a folder"):
-        atomic.claim_output(f)
+        outdir.claim_output(f)
 
 
 def test_kill_during_staging_is_cleaned_by_next_run(tmp_path):
@@ -230,11 +230,11 @@ def test_out_under_a_file_refused(tmp_path, capsys):
 
 # ----------------------------------------------------------------------- strict JSON
 def test_strict_json_names_the_key():
-    with pytest.raises(atomic.NonFiniteResult, match=r"^a\.b\[1\]: the result is not a finite number"):
-        atomic.dumps_json({"a": {"b": [1.0, float("nan")]}})
+    with pytest.raises(jsoncsv.NonFiniteResult, match=r"^a\.b\[1\]: the result is not a finite number"):
+        jsoncsv.dumps_json({"a": {"b": [1.0, float("nan")]}})
     import numpy as np
 
-    assert json.loads(atomic.dumps_json({"x": np.float64(2.5), "n": np.int64(3), "ok": np.bool_(True)})) == \
+    assert json.loads(jsoncsv.dumps_json({"x": np.float64(2.5), "n": np.int64(3), "ok": np.bool_(True)})) == \
         {"x": 2.5, "n": 3, "ok": True}
 
 
@@ -296,7 +296,7 @@ def test_disk_full_in_fit_and_sweep_leaves_the_previous_folder(tmp_path, monkeyp
     assert main([*argv, "--out", str(out)]) == 0
     before = {f: (out / f).read_bytes() for f in files(out)}
     assert len(before) >= 3
-    monkeypatch.setattr(atomic, writer, _disk_full)
+    monkeypatch.setattr(jsoncsv if writer == "write_csv" else atomic, writer, _disk_full)
     assert main([*argv, "--out", str(out), "--overwrite"]) == 2
     assert "No space left" in capsys.readouterr().err
     assert {f: (out / f).read_bytes() for f in files(out)} == before

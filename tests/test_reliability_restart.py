@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 from procutil import alive as _alive, children as _children
 
-from optocell.io.atomic import MANIFEST
+from optocell.io.outdir import MANIFEST
 
 SRC = str(Path(__file__).resolve().parents[1] / "src")
 ENV = dict(os.environ, PYTHONPATH=SRC, MPLBACKEND="Agg")

@@ -196,7 +196,7 @@ def test_table4_sigma_max_deviations_are_the_documented_five(all_sections):
 
 
 def test_a_non_finite_value_is_a_failed_row_in_strict_json():
-    from optocell.io.atomic import dumps_json
+    from optocell.io.jsoncsv import dumps_json
 
     row = judge("x", "q", "1", float("inf"))
     assert row.status == "failed" and row.tolerance == "not a finite number"

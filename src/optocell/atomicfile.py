@@ -1,8 +1,8 @@
 """Atomic file writes for the core: a temporary file next to the target, then one rename.
 
 A reader (or a crash) sees either the old content or the new, never half a file. The workflow
-layer (:mod:`optocell.io.atomic`) builds its text/JSON/CSV writers and managed output folders
-on :func:`atomic_path` and re-exports it.
+layer builds on :func:`atomic_path`: text writers and folder locks (:mod:`optocell.io.atomic`),
+JSON/CSV tables (:mod:`optocell.io.jsoncsv`), managed output folders (:mod:`optocell.io.outdir`).
 """
 
 from __future__ import annotations

@@ -198,7 +198,7 @@ CELL_SET = {"disc": 6.0, "donut": 6.0, "hazard": 1.5}  #: condition -> von-Mises
 def write_cell_set(out: Path, n_cells: int = 4, shape=(128, 128)) -> dict:
     """Per-cell actin + vinculin images and masks under ``out/cells`` and two manifests."""
     from ..imaging import write_image
-    from ..io.atomic import write_csv
+    from ..io.jsoncsv import write_csv
 
     a_rows, v_rows = [], []
     seed = 100
@@ -222,7 +222,8 @@ def write_cell_set(out: Path, n_cells: int = 4, shape=(128, 128)) -> dict:
 def write_samples(out_dir: str | os.PathLike) -> dict:
     """Write every sample input into ``out_dir`` (atomically, file by file); returns the truth."""
     from ..imaging import write_image
-    from ..io.atomic import write_csv, write_json, write_text
+    from ..io.atomic import write_text
+    from ..io.jsoncsv import write_csv, write_json
 
     out = Path(out_dir)
     truth = {}

@@ -122,7 +122,7 @@ def read_cells(source, condition: Optional[str] = None, read_options=None) -> li
         raise InputError(f"CELLS: file or folder not found: {p}")
     if p.is_dir():
         from ..inputfiles import check_readable
-        from ..io.atomic import is_output_folder
+        from ..io.outdir import is_output_folder
 
         check_readable(p, "CELLS", folder=True)  # an unreadable folder is not "no *.csv files"
 

@@ -81,7 +81,7 @@ def run_batch(source, out, base_options: Optional[dict] = None, conditions_map: 
     written; a cell that fails is recorded and the batch goes on.
     """
     from ..io.provenance import software_versions
-    from ..io.atomic import write_json
+    from ..io.jsoncsv import write_json
     from .engine import SerialEngine, TaskError, run_tasks
 
     t_start = time.perf_counter()

@@ -410,7 +410,8 @@ def run_sweep(config, out, engine=None, progress: Optional[Callable[[int, int], 
     before anything runs or is written; a run that fails at run time is recorded with its reason.
     ``config_file``: the file already loaded runs came from (recorded with its sha256).
     """
-    from ..io.atomic import claim_output, release_output
+    from ..io.atomic import release_output
+    from ..io.outdir import claim_output
 
     t_start = time.perf_counter()
     if isinstance(config, (str, Path)):
@@ -432,7 +433,9 @@ def run_sweep(config, out, engine=None, progress: Optional[Callable[[int, int], 
 
 def _run_sweep(runs, source, out, engine, progress, plot, t_start) -> SweepResult:
     from .. import __version__
-    from ..io.atomic import staged_dir, write_bytes, write_csv, write_json
+    from ..io.atomic import write_bytes
+    from ..io.jsoncsv import write_csv, write_json
+    from ..io.outdir import staged_dir
     from ..io.provenance import file_sha256, run_record
     from .engine import SerialEngine, TaskError, run_tasks
 

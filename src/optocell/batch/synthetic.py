@@ -61,7 +61,7 @@ def synthetic_cells(n_cells: int = 4, conditions=("control",), seed: int = 0, pa
 
 def write_synthetic_cells(path, **kw) -> dict:
     """:func:`synthetic_cells` written to ``path`` (long CSV table, atomically); returns the truth."""
-    from ..io.atomic import write_csv
+    from ..io.jsoncsv import write_csv
 
     cols = synthetic_cells(**kw)
     truth = cols.pop("truth")

@@ -78,7 +78,8 @@ def condition_columns(rows: list, options: Optional[dict] = None) -> dict:
 
 def write_tables(out: Path, rows: list, options: Optional[dict] = None, plot: bool = True) -> list:
     """Write cells.csv, conditions.csv (and parameters.png) atomically; return the paths."""
-    from ..io.atomic import atomic_path, write_csv
+    from ..atomicfile import atomic_path
+    from ..io.jsoncsv import write_csv
 
     written = [write_csv(out / "cells.csv", cell_columns(rows)), write_csv(out / "conditions.csv",
                                                                          condition_columns(rows, options))]
@@ -101,7 +102,8 @@ def write_cell_outputs(out: Path, cells: list, results: dict, plot: bool = True,
     import numpy as np
 
     from ..fit.selection import rank_per_condition
-    from ..io.atomic import write_bytes, write_csv
+    from ..io.atomic import write_bytes
+    from ..io.jsoncsv import write_csv
     from .celldata import safe_name
 
     written = []

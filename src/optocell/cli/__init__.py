@@ -259,7 +259,7 @@ def _claim_out(args) -> None:
     """Check and lock ``--out`` before any work (writable, not someone else's, not in use)."""
     if getattr(args, "out", None) is None or getattr(args, "out_is_file", False):
         return
-    from ..io.atomic import claim_output
+    from ..io.outdir import claim_output
 
     claim_output(args.out, command=args.command, overwrite=bool(getattr(args, "overwrite", False)), field="--out")
 

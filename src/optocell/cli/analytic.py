@@ -26,7 +26,7 @@ def run(args) -> int:
     d = analytic.disc_summary(area, lp, v["sigma_back"], cell, sub)
     d["section9"] = scaling.section9(model, area, sigma_kPa=v["sigma_back"])
     if spec.output.out:
-        from ..io.atomic import staged_dir
+        from ..io.outdir import staged_dir
 
         with staged_dir(spec.output.out, "analytic") as out:
             write_outputs(out, d, lp, v["sigma_back"], cell)
@@ -40,7 +40,7 @@ def run(args) -> int:
 def write_outputs(out, d: dict, lp: float, sigma_kPa: float, cell) -> None:
     """profile.csv (u_r(r)), analytic.json and fig1.png into the folder ``out``."""
     from .. import analytic
-    from ..io.atomic import write_csv, write_json
+    from ..io.jsoncsv import write_csv, write_json
     from ..plot.common import new_figure, save
     from ..plot.static import analytic_curves
 

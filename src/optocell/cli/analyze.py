@@ -91,7 +91,7 @@ def _write(args, command: str, files) -> list:
     returning the paths it wrote; → their final paths (``[]`` without ``--out``)."""
     if args.out is None:
         return []
-    from ..io.atomic import staged_dir
+    from ..io.outdir import staged_dir
 
     with staged_dir(args.out, command) as tmp:
         written = files(tmp)
@@ -130,7 +130,7 @@ def run_decay(args) -> int:
     out = res.to_dict()
 
     def files(tmp):
-        from ..io.atomic import write_csv, write_json
+        from ..io.jsoncsv import write_csv, write_json
         from ..plot.analysis import plot_decay, save
 
         ax = plot_decay(res)
@@ -158,7 +158,7 @@ def run_energy(args) -> int:
     out = res.to_dict()
 
     def files(tmp):
-        from ..io.atomic import write_csv, write_json
+        from ..io.jsoncsv import write_csv, write_json
         from ..plot.analysis import plot_energy_increase, plot_normalized_curves, save
 
         ax1, ax2 = plot_energy_increase(res), plot_normalized_curves(res)
@@ -193,7 +193,7 @@ def run_actin(args) -> int:
     out = res.to_dict()
 
     def files(tmp):
-        from ..io.atomic import write_json
+        from ..io.jsoncsv import write_json
         from ..plot.analysis import plot_actin_overlay, save
 
         ax = plot_actin_overlay(img, res)
@@ -224,7 +224,7 @@ def run_adhesion(args) -> int:
     out = res.to_dict()
 
     def files(tmp):
-        from ..io.atomic import write_json
+        from ..io.jsoncsv import write_json
         from ..plot.analysis import plot_adhesion, save
 
         ax = plot_adhesion(img, mask, res)
@@ -252,7 +252,7 @@ def run_images(args) -> int:
     out = res.to_dict()
 
     def files(tmp):
-        from ..io.atomic import write_csv, write_json
+        from ..io.jsoncsv import write_csv, write_json
         from ..plot.analysis import plot_image_set, save
 
         ax = plot_image_set(res)
@@ -276,7 +276,7 @@ def run_samples(args) -> int:
     from ..analysis.samples import write_samples
 
     _check_out(args)
-    from ..io.atomic import staged_dir
+    from ..io.outdir import staged_dir
 
     with staged_dir(args.out, "analyze samples") as tmp:
         truth = write_samples(tmp)

@@ -82,7 +82,7 @@ def run(args) -> int:
     check_scheduler(spec.engine.scheduler)
     cond_map = read_conditions(spec.fit.conditions) if spec.fit.conditions else None
     progress = Progress("cell", enabled=not (spec.output.no_progress or spec.output.json))
-    from ..io.atomic import resumable_dir
+    from ..io.outdir import resumable_dir
 
     try:
         # locked for the run, resumable; at the end the folder holds exactly this run's files

@@ -32,7 +32,7 @@ def finite_float(name: str):
 
 
 def print_json(obj) -> None:
-    from ..io.atomic import dumps_json
+    from ..io.jsoncsv import dumps_json
 
     text = dumps_json(obj)  # strict JSON: a NaN/inf anywhere is refused, naming its key
     sys.stdout.write(text + "\n")

@@ -23,7 +23,8 @@ def register(sub):
 
 
 def run(args) -> int:
-    from ..io.atomic import staged_dir, write_json
+    from ..io.jsoncsv import write_json
+    from ..io.outdir import staged_dir
 
     t0 = time.perf_counter()
     args = options.checked(args)  # --out (default optocell-demo), --mesh-size, --seed: their rows
@@ -81,7 +82,7 @@ def time_course_step(out, h, say):
     """2. The paper's Disc 1000 µm² time course → ``(report, time course, system, preset, profile)``."""
     from ..activation import DoubleSigmoid
     from ..fit import presets
-    from ..io.atomic import write_csv, write_json
+    from ..io.jsoncsv import write_csv, write_json
     from ..params import Model
     from ..patterns import disc
     from ..plot.timecourse import energy_figure

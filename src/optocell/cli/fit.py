@@ -209,7 +209,7 @@ def _write_outputs(spec, opts, data_file, curve, fit, selection, decay, versions
     publish the folder as a whole."""
     from ..fit import presets
     from ..fit.outputs import fit_columns, fit_document, headline, write_fit_outputs
-    from ..io.atomic import staged_dir
+    from ..io.outdir import staged_dir
 
     if job is None and not spec.output.no_plot:
         job = FigureProcess(inline=True).submit("optocell.fit.outputs:fit_figures", fit, curve, selection,

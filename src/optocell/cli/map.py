@@ -167,7 +167,8 @@ def run_energy(args) -> int:
     result.update(region=info["region"], energy_from=cli_fields(info["energy_from"], "map energy"))
     written = []
     if args.out is not None:
-        from ..io.atomic import staged_dir, write_csv, write_json
+        from ..io.jsoncsv import write_csv, write_json
+        from ..io.outdir import staged_dir
         from ..io.provenance import software_versions
 
         record = {**result, "frames": frames, "command_line": _command_line(args), "working_directory": os.getcwd(),
@@ -273,7 +274,7 @@ def _publish_files(write, target: Path, overwrite: bool) -> list:
 
 
 def run_synth(args) -> int:
-    from ..io.atomic import write_json
+    from ..io.jsoncsv import write_json
     from ..io.maps import write_maps
     from ..io.provenance import software_versions
 

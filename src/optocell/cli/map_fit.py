@@ -245,7 +245,9 @@ def _document(a, maps, prep, result) -> dict:
 def _write(a, out, maps, prep, result, doc, job=None) -> list:
     import numpy as np
 
-    from ..io.atomic import staged_dir, write_bytes, write_csv, write_json
+    from ..io.atomic import write_bytes
+    from ..io.jsoncsv import write_csv, write_json
+    from ..io.outdir import staged_dir
     from ..maps.stack import sigma_table
 
     png = None if job is None else job.result()["map_fit.png"]

@@ -113,7 +113,8 @@ def run(args) -> int:
             raise InputError(f"--out: cannot write {out} ({exc.strerror or exc})") from None
         d["file"] = str(out)
     else:
-        from ..io.atomic import staged_dir, write_json
+        from ..io.jsoncsv import write_json
+        from ..io.outdir import staged_dir
         from ..mesh import build_mesh
         from ..plot.pattern import pattern_figure
 

@@ -74,7 +74,7 @@ def run(args) -> int:
     sections = reproduce.run(keys, progress=_SectionBar(not args.no_progress))
     record = run_record(_argv(args), sections, time.perf_counter() - t0)
     if args.out is not None:
-        from ..io.atomic import staged_dir
+        from ..io.outdir import staged_dir
         from ..reproduce.report import write_report
 
         with staged_dir(args.out, "reproduce", overwrite=bool(args.overwrite)) as tmp:

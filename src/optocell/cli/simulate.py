@@ -77,7 +77,7 @@ def _run(spec, figures) -> int:
 
     summary["software"] = software_versions()
     if spec.output.out:
-        from ..io.atomic import staged_dir
+        from ..io.outdir import staged_dir
 
         with staged_dir(spec.output.out, "simulate") as tmp:
             write_outputs(tmp, system, tc, summary, v, plots=plots, job=job, progress=_fields_progress(quiet))
@@ -132,7 +132,8 @@ def write_outputs(out: Path, system, tc, summary, v, plots: bool = True, figures
     in ``figures`` (a :class:`~optocell.cli.figures.FigureProcess`) or in-process;
     ``progress``: a :class:`~.common.Progress` for the field frames (closed here).
     """
-    from ..io.atomic import atomic_path, write_csv, write_json
+    from ..atomicfile import atomic_path
+    from ..io.jsoncsv import write_csv, write_json
 
     if plots and job is None:
         job = energy_png_job(figures, tc)

@@ -53,7 +53,7 @@ def run(args) -> int:
     d["inputs"] = spec.inputs()  # every option with its unit, as simulate records them (incl. --note)
     d["geometry"] = geometry_record(res.system, spec.values())  # what was solved (not the option defaults)
     if spec.output.out:
-        from ..io.atomic import staged_dir
+        from ..io.outdir import staged_dir
 
         with staged_dir(spec.output.out, "static") as tmp:
             write_outputs(tmp, res, d, plots=not spec.output.no_plot)
@@ -73,7 +73,7 @@ def write_outputs(out: Path, res, d: dict, plots: bool = True) -> None:
     """summary.json, fields.xdmf, mesh.msh, radial.csv and (unless ``plots`` is False) static.png."""
     import numpy as np
 
-    from ..io.atomic import write_csv, write_json
+    from ..io.jsoncsv import write_csv, write_json
     from ..io.fields import write_static
 
     write_json(out / "summary.json", d)

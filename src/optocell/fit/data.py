@@ -432,7 +432,7 @@ def _population(t: np.ndarray, u: np.ndarray):
 
 def write_curve_csv(path, curve: EnergyCurve) -> Path:
     """Write a curve in the simple layout (atomically)."""
-    from ..io.atomic import write_csv
+    from ..io.jsoncsv import write_csv
 
     cols = {TIME: curve.time_s, ENERGY: curve.strain_energy_pJ}
     if curve.std_pJ is not None:

@@ -93,7 +93,8 @@ def fit_figures(fit, curve, selection=None, context: str = "", time_axis: str = 
 
 def write_fit_outputs(out, doc: dict, cols: dict, pngs: dict, selection=None) -> list:
     """Write everything into ``out`` (each file atomically); returns the paths written."""
-    from ..io.atomic import atomic_path, write_csv, write_json
+    from ..atomicfile import atomic_path
+    from ..io.jsoncsv import write_csv, write_json
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -1,71 +1,30 @@
-"""Atomic file output and managed output folders.
+"""Atomic files and output-folder locks.
 
-Files: :func:`atomic_path` / :func:`write_text` / :func:`write_json` / :func:`write_csv` write
-to a temporary file next to the target and rename it: a reader (or a crash) sees either the
-old content or the new, never half a file.
+Files: :func:`write_text` / :func:`write_bytes` write to a temporary file next to the target and
+rename it (:func:`optocell.atomicfile.atomic_path`): a reader (or a crash) sees either the old
+content or the new, never half a file.
 
-JSON: every JSON optocell writes (files and ``--json`` on stdout) goes through
-:func:`dumps_json`, which writes strict JSON (``allow_nan=False``): a NaN or infinity anywhere
-in the document raises :class:`NonFiniteResult` naming its key, instead of writing ``NaN``.
-
-Folders (``--out DIR``): :func:`claim_output` checks DIR before any computation (a file, an
-empty name, a place that cannot be written, a non-empty folder optocell did not write: one
-line naming ``--out``), locks it for the run (``flock`` on ``.DIR.optocell-lock`` next to it,
-released by the kernel if the process dies; a second run into the same DIR is refused) and
-removes the ``.DIR.staging.PID.*`` folders of dead runs. :func:`staged_dir` collects a
-command's files in a staging folder next to DIR and publishes them in one rename
-(``renameat2(RENAME_EXCHANGE)``): afterwards DIR holds exactly what this run wrote, plus the
-manifest ``.optocell-manifest.json`` that lists them. A run that fails leaves DIR as it was.
-Files in DIR that no manifest lists (someone else's) are never removed: the run is refused
-unless ``overwrite`` (``--overwrite``), in which case they (and empty folders) are kept as they
-are, and a staged file of the same name is refused (:class:`InputError`), never written over.
-A folder holding an earlier run's output (a manifest) is refused without ``overwrite``, naming
-the command that wrote it (``batch`` continues its own: a killed batch resumes).
-
-Symlinks are followed: DIR is resolved first, so the lock, the staging folder and the rename
-are on the real folder and a link to it stays a link. The working folder (``--out .``) or a
-folder holding it cannot be swapped (the user's shell would be left in a deleted folder):
-there the old manifest is first replaced by one saying ``complete: false``, the files are
-renamed in under a journal and the new manifest is written last; a run killed in between is
-rolled forward by the next run into DIR (:func:`clean_stale_staging`). ``OPTOCELL_FAULT``
-(tests only) kills the process at a named step of the publication.
+Locks: :func:`lock_output` takes ``flock`` on ``.DIR.optocell-lock`` next to an output folder
+DIR for the run (released by the kernel if the process dies; a second run into the same DIR is
+refused); claims are counted within a process and released by :func:`release_output` /
+:func:`release_all_outputs`. Folder names are resolved by :func:`resolve_output` (symlinks
+followed, so the lock is on the real folder). The managed output folders built on these are in
+:mod:`optocell.io.outdir`, JSON and CSV formatting in :mod:`optocell.io.jsoncsv`.
 """
 
 from __future__ import annotations
 
-import contextlib
-import ctypes
-import errno
-import fnmatch
-import json
-import logging
-import math
 import os
-import shutil
-import tempfile
-import time
 from pathlib import Path
-from typing import Iterable, Iterator, Optional
 
-from ..atomicfile import atomic_path, umask as _umask  # noqa: F401  (re-exported)
+from ..atomicfile import atomic_path
 from ..errors import InputError
 
-log = logging.getLogger(__name__)
-
-#: the manifest of a managed output folder (lists every file the last run wrote)
-MANIFEST = ".optocell-manifest.json"
-MANIFEST_VERSION = 1
-
-
-class NonFiniteResult(InputError):
-    """A result that is not a finite number (NaN or ±inf): refused, never written."""
+__all__ = ["write_text", "write_bytes", "given_path", "resolve_output", "lock_output", "is_locked",
+           "release_output", "release_all_outputs"]
 
 
 # --------------------------------------------------------------------------- files
-# atomic_path lives in the core (optocell.atomicfile) so that mesh/imaging writers need not
-# import this workflow-layer module; it is re-exported here.
-
-
 def write_text(path: str | os.PathLike, text: str) -> Path:
     """Atomically write ``text`` (UTF-8) to ``path``."""
     with atomic_path(path) as tmp:
@@ -80,82 +39,7 @@ def write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     return Path(path)
 
 
-def plain(obj, where: str = "$"):
-    """``obj`` with numpy scalars/arrays and paths turned into JSON types; raises
-    :class:`NonFiniteResult` naming the key (``where``) of the first NaN or infinity."""
-    if isinstance(obj, dict):
-        return {str(k): plain(v, f"{where}.{k}") for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [plain(v, f"{where}[{i}]") for i, v in enumerate(obj)]
-    if obj is None or isinstance(obj, (bool, str)):
-        return obj
-    if isinstance(obj, int):
-        return obj
-    if isinstance(obj, float):
-        if not math.isfinite(obj):
-            key = where[2:] if where.startswith("$.") else where
-            raise NonFiniteResult(f"{key}: the result is not a finite number ({obj!r}); the inputs are outside "
-                                  "the range the model can compute (check the values and units)")
-        return obj
-    if isinstance(obj, os.PathLike):
-        return str(obj)
-    return plain(_json_default(obj), where)
-
-
-def dumps_json(obj, indent: Optional[int] = 2) -> str:
-    """Strict JSON text of ``obj`` (no NaN/Infinity; see :func:`plain`)."""
-    return json.dumps(plain(obj), indent=indent, allow_nan=False)
-
-
-def write_json(path: str | os.PathLike, obj) -> Path:
-    """Atomically write ``obj`` as indented strict JSON (refuses NaN/inf, naming the key)."""
-    return write_text(path, dumps_json(obj) + "\n")
-
-
-def _json_default(o):
-    import numpy as np
-
-    if isinstance(o, np.bool_):
-        return bool(o)
-    if isinstance(o, np.integer):
-        return int(o)
-    if isinstance(o, np.floating):
-        return float(o)
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, Path):
-        return str(o)
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
-
-
-def write_csv(path: str | os.PathLike, columns: dict) -> Path:
-    """Atomically write a CSV from ``{column_name: 1-D sequence}`` (names carry units)."""
-    import numpy as np
-
-    names = list(columns)
-    cols = [np.asarray(columns[n]) for n in names]
-    n = len(cols[0]) if cols else 0
-    for name, c in zip(names, cols):
-        if len(c) != n:
-            raise ValueError(f"column {name!r} has {len(c)} rows, expected {n}")
-    lines = [",".join(names)]
-    for i in range(n):
-        lines.append(",".join(_fmt(c[i]) for c in cols))
-    return write_text(path, "\n".join(lines) + "\n")
-
-
-def _fmt(v) -> str:
-    import numpy as np
-
-    if isinstance(v, (float, np.floating)):
-        return repr(float(v)) if np.isfinite(v) else ("nan" if v != v else ("inf" if v > 0 else "-inf"))
-    s = str(v)
-    if any(ch in s for ch in ',"\n'):
-        s = '"' + s.replace('"', '""') + '"'
-    return s
-
-
-# --------------------------------------------------------------------------- output folders
+# --------------------------------------------------------------------------- locks
 class _Lock:
     def __init__(self, fd: int, path: Path):
         self.fd, self.path, self.count = fd, path, 1
@@ -173,44 +57,24 @@ def _lock_path(out: Path) -> Path:
 _NAME_MAX = 200
 
 
-def _given(out, field: str) -> Path:
+def given_path(out, field: str) -> Path:
     """``out`` made absolute, symlinks kept (where the user pointed)."""
     if out is None or str(out).strip() == "":
         raise InputError(f"{field}: empty folder name; give the folder to write into")
     return Path(os.path.abspath(os.path.expanduser(str(out))))
 
 
-def _resolve(out, field: str) -> Path:
+def resolve_output(out, field: str) -> Path:
     """The real folder ``out`` names: symlinks are followed (a link to a folder is written
     through, never replaced), so the lock and the staging folder are on the target."""
-    given = _given(out, field)
+    given = given_path(out, field)
     path = Path(os.path.realpath(given))
     if len(path.name.encode()) > _NAME_MAX or any(len(p.encode()) > 255 for p in path.parts):
         raise InputError(f"{field}: the folder name {path.name[:40]!r}... is {len(path.name.encode())} bytes long; "
                          f"names of at most {_NAME_MAX} bytes are allowed (room for the lock and staging names)")
     return path
 
-
-def _check_writable(out: Path, field: str) -> None:
-    """Refuse ``out`` if it is a file, lies under a file, or its place cannot be written."""
-    if out.exists() and not out.is_dir():
-        raise InputError(f"{field}: {out} exists and is not a folder")
-    anc = out.parent
-    while not anc.exists():
-        anc = anc.parent
-    if not anc.is_dir():
-        raise InputError(f"{field}: cannot create {out}: {anc} is a file, not a folder")
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        probe = tempfile.mkdtemp(prefix=f".{out.name}.probe.", dir=out.parent)
-        os.rmdir(probe)
-        if out.is_dir() and not os.access(out, os.W_OK | os.X_OK):
-            raise PermissionError(errno.EACCES, "permission denied")
-    except OSError as exc:
-        raise InputError(f"{field}: cannot write to {out} ({exc.strerror or exc})") from None
-
-
-def _acquire(out: Path, field: str) -> None:
+def lock_output(out: Path, field: str) -> None:
     import fcntl
 
     held = _LOCKS.get(out)
@@ -244,9 +108,14 @@ def _acquire(out: Path, field: str) -> None:
     raise InputError(f"{field}: could not lock {out}")  # pragma: no cover
 
 
+def is_locked(out: Path) -> bool:
+    """True if this process holds the lock of the resolved folder ``out``."""
+    return out in _LOCKS
+
+
 def release_output(out, field: str = "out") -> None:
     """Release one claim of ``out`` (the lock goes when the last claim is released)."""
-    out = _resolve(out, field)
+    out = resolve_output(out, field)
     held = _LOCKS.get(out)
     if held is None:
         return
@@ -270,377 +139,3 @@ def release_all_outputs() -> None:
     for out, held in list(_LOCKS.items()):
         _unlock(out, held)
 
-
-def _pid_alive(pid: int) -> bool:
-    if pid == os.getpid():
-        return True
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
-def clean_stale_staging(out: Path) -> int:
-    """Remove ``.NAME.staging.PID.*`` / ``.NAME.old.PID.*`` folders of runs that are dead."""
-    n = 0
-    for kind in ("staging", "old"):
-        for d in out.parent.glob(f".{_glob_escape(out.name)}.{kind}.*"):
-            parts = d.name[len(out.name) + 2:].split(".")
-            try:
-                pid = int(parts[1])
-            except (IndexError, ValueError):
-                # written by an older optocell without the pid: stale once an hour old
-                try:
-                    alive = time.time() - d.stat().st_mtime < 3600
-                except OSError:
-                    continue
-            else:
-                alive = _pid_alive(pid) and pid != os.getpid()
-            if not alive and d.is_dir():
-                _finish_publication(d)
-                shutil.rmtree(d, ignore_errors=True)
-                n += 1
-    if n:
-        log.info("removed %d stale staging folder(s) of dead runs next to %s", n, out)
-    return n
-
-
-def _finish_publication(stage: Path) -> None:
-    """Roll forward the in-place publication a killed run left half done (its journal)."""
-    try:
-        journal = json.loads((stage / _JOURNAL).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return
-    if isinstance(journal, dict) and Path(str(journal.get("target"))).is_dir():
-        log.warning("finishing the publication into %s that a killed run left half done", journal["target"])
-        _roll_forward(stage, journal)
-
-
-def _glob_escape(s: str) -> str:
-    return "".join(f"[{c}]" if c in "*?[" else c for c in s)
-
-
-def read_manifest(folder) -> Optional[dict]:
-    """The manifest of an output folder, or None (no manifest / unreadable)."""
-    try:
-        m = json.loads((Path(folder) / MANIFEST).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
-    return m if isinstance(m, dict) and isinstance(m.get("files"), list) else None
-
-
-def is_output_folder(folder) -> bool:
-    """True if ``folder`` holds an optocell manifest (it is some run's output)."""
-    return (Path(folder) / MANIFEST).is_file()
-
-
-def _all_files(folder: Path) -> list:
-    """Every file (and symlink, also to a folder) under ``folder``, as relative posix paths."""
-    out = []
-    for root, dirs, files in os.walk(folder):
-        for f in files + [d for d in dirs if os.path.islink(os.path.join(root, d))]:
-            out.append(Path(root, f).relative_to(folder).as_posix())
-    return sorted(out)
-
-
-def _empty_dirs(folder: Path) -> list:
-    """Empty sub-folders of ``folder`` (nobody's output: kept when the folder is replaced)."""
-    out = []
-    for root, dirs, files in os.walk(folder):
-        if root != str(folder) and not dirs and not files:
-            out.append(Path(root).relative_to(folder).as_posix())
-    return sorted(out)
-
-
-def unknown_files(folder: Path, manifest: Optional[dict]) -> list:
-    """Files in ``folder`` that ``manifest`` does not list (someone else's files)."""
-    if not folder.is_dir():
-        return []
-    files = [f for f in _all_files(folder) if f != MANIFEST]
-    if manifest is None:
-        return files
-    known = set(manifest.get("files", []))
-    globs = [g for g in manifest.get("managed_globs", []) if isinstance(g, str)]
-    return [f for f in files if f not in known and not any(fnmatch.fnmatchcase(f, g) for g in globs)]
-
-
-def claim_output(out, command: str = "optocell", overwrite: bool = False, field: str = "out") -> Path:
-    """Check and lock the output folder ``out`` for this run; return its absolute path.
-
-    Raises :class:`InputError` (naming ``field``) if ``out`` is empty, a file, cannot be
-    written, is locked by another live run, or holds files no optocell manifest lists
-    (unless ``overwrite``: those files are then kept untouched). Removes staging folders
-    left by dead runs. Idempotent within a process (claims are counted).
-    """
-    given, path = _given(out, field), _resolve(out, field)
-    if path in _LOCKS:
-        _LOCKS[path].count += 1
-        return path
-    _check_writable(path, field)
-    _acquire(path, field)
-    try:
-        if given != path:
-            clean_stale_staging(given)  # left beside the link by optocell versions that replaced links
-        clean_stale_staging(path)
-        manifest = read_manifest(path)
-        foreign = unknown_files(path, manifest)
-        if foreign and not overwrite:
-            if read_manifest(path) is None:
-                raise InputError(f"{field}: {path} is not empty and was not written by optocell (no {MANIFEST}); "
-                                 "choose a new or empty folder, or pass `overwrite` (its files are kept)")
-            raise InputError(f"{field}: {path} holds {foreign[0]!r}, which optocell did not write; move it away, "
-                             "choose another folder, or pass `overwrite` (such files are kept)")
-        if manifest is not None and not overwrite and not _may_reuse(manifest, command):
-            raise InputError(f"{field}: {path} holds the output of an earlier `optocell {manifest.get('command', '?')}` "
-                             f"run (written {manifest.get('written_at_utc', '?')}); pass `overwrite` to replace it "
-                             "(files optocell did not write are kept), or choose another folder")
-        if foreign:
-            log.warning("`overwrite`: keeping %d file(s) in %s that optocell did not write (e.g. %s)",
-                        len(foreign), path, foreign[0])
-    except BaseException:
-        release_output(path, field)
-        raise
-    return path
-
-
-#: commands that continue their own earlier output (a killed ``batch`` resumes its cells)
-RESUMABLE = ("batch",)
-
-
-def _may_reuse(manifest: dict, command: str) -> bool:
-    """True if ``command`` may write into a folder holding ``manifest`` without `overwrite`."""
-    prior = str(manifest.get("command", ""))
-    return prior == command and command.split()[0] in RESUMABLE
-
-
-def write_manifest(folder: Path, command: str, complete: bool = True, managed_globs: Iterable[str] = (),
-                   files: Optional[list] = None) -> Path:
-    """Write ``folder``'s manifest listing ``files`` (default: every file now in it)."""
-    from .. import __version__
-
-    files = [f for f in (_all_files(folder) if files is None else files) if f != MANIFEST]
-    doc = {"optocell_manifest": MANIFEST_VERSION, "command": command, "complete": bool(complete),
-           "files": sorted(files), "managed_globs": sorted(set(managed_globs)),
-           "written_at_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "optocell": __version__}
-    return write_json(folder / MANIFEST, doc)
-
-
-def _link_or_copy(src: Path, dst: Path) -> None:
-    dst.parent.mkdir(parents=True, exist_ok=True)
-    if src.is_symlink():
-        os.symlink(os.readlink(src), dst)
-        return
-    try:
-        os.link(src, dst)
-    except OSError:
-        shutil.copy2(src, dst)
-
-
-_RENAME_EXCHANGE = 2
-_AT_FDCWD = -100
-
-
-def _exchange(a: Path, b: Path) -> bool:
-    """Atomically swap two paths (Linux renameat2); False if the system cannot."""
-    try:
-        libc = ctypes.CDLL(None, use_errno=True)
-        f = libc.renameat2
-    except (OSError, AttributeError):
-        return False
-    f.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
-    if f(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
-        return True
-    e = ctypes.get_errno()
-    if e in (errno.EINVAL, errno.ENOSYS, errno.EOPNOTSUPP, errno.EXDEV):
-        return False
-    raise OSError(e, os.strerror(e), str(b))
-
-
-def _in_place_only(out: Path) -> bool:
-    """True if ``out`` cannot be swapped (it is the working folder or holds it, or a mount)."""
-    cwd = Path(os.path.realpath(os.getcwd()))
-    return out == cwd or out in cwd.parents or os.path.ismount(out)
-
-
-def _fault(point: str) -> None:
-    """Test hook: ``OPTOCELL_FAULT=point`` kills this process with SIGKILL at ``point``
-    (publication steps), to check that a kill at any moment loses nothing."""
-    if os.environ.get("OPTOCELL_FAULT") == point:  # pragma: no cover - the process dies here
-        import signal
-
-        os.kill(os.getpid(), signal.SIGKILL)
-
-
-def _check_clashes(stage: Path, keep: list) -> None:
-    """Refuse to publish a file over one optocell did not write (a name clash)."""
-    staged = set(_all_files(stage))
-    for f in keep:
-        if f in staged or any(f.startswith(s + "/") or s.startswith(f + "/") for s in staged):
-            raise InputError(f"overwrite: {f!r} in the output folder was not written by optocell and this run "
-                             "writes a file of that name; move or rename it (it is never replaced)")
-
-
-def publish(stage: Path, out: Path, old_manifest: Optional[dict]) -> None:
-    """Make ``out`` hold exactly the staged files, keeping files and empty folders optocell
-    did not write (a staged file of the same name is refused: :class:`InputError`).
-
-    One rename (``renameat2`` exchange) where ``out`` can be swapped; in the working folder
-    (or a folder holding it, or a mount point), see :func:`_publish_in_place`.
-    """
-    if not out.exists():
-        os.rename(stage, out)
-        return
-    keep = unknown_files(out, old_manifest)
-    _check_clashes(stage, keep)
-    if _in_place_only(out):
-        _publish_in_place(stage, out, old_manifest)
-        return
-    for f in keep:  # someone else's files (only with --overwrite): carried over as hard links
-        _link_or_copy(out / f, stage / f)
-    known = set((old_manifest or {}).get("files", []))
-    for d in _empty_dirs(out):  # empty folders are nobody's output: kept (unless in the way)
-        if d not in known and not (stage / d).exists() and not any(p.is_file() for p in (stage / d).parents):
-            (stage / d).mkdir(parents=True)
-    _fault("publish")
-    if _exchange(stage, out):
-        _fault("published")
-        shutil.rmtree(stage, ignore_errors=True)  # now the previous contents
-        return
-    old = out.parent / f".{out.name}.old.{os.getpid()}.{os.urandom(3).hex()}"
-    os.rename(out, old)
-    os.rename(stage, out)
-    shutil.rmtree(old, ignore_errors=True)
-
-
-#: the journal of an in-place publication, inside its staging folder
-_JOURNAL = ".optocell-publish.json"
-
-
-def _publish_in_place(stage: Path, out: Path, old_manifest: Optional[dict]) -> None:
-    """Publish into a folder that cannot be swapped (the working folder: renaming it would leave
-    the user's shell in a deleted folder) without ever showing a mix as complete.
-
-    1. the old manifest is replaced by one saying ``complete: false`` (readers see that the
-       folder is being rewritten); 2. a journal in the staging folder lists the files to move
-       and to drop; 3. files are renamed into place, old managed ones removed; 4. the new
-       manifest is written last. A run killed after step 2 is finished by the next run into
-       the folder (:func:`clean_stale_staging` rolls the journal forward: each step is
-       repeatable), before that the manifest says the folder is incomplete.
-    """
-    managed = set(_all_files(out)) - set(unknown_files(out, old_manifest)) - {MANIFEST}
-    new = [f for f in _all_files(stage) if f != _JOURNAL]
-    journal = {"target": str(out), "move": sorted(new), "drop": sorted(managed - set(new))}
-    write_json(stage / _JOURNAL, journal)
-    _fault("journal")
-    if (out / MANIFEST).exists():
-        doc = dict(old_manifest or {}, complete=False, publishing=str(stage))
-        write_json(out / MANIFEST, doc)
-    _fault("invalidated")
-    _roll_forward(stage, journal)
-
-
-def _roll_forward(stage: Path, journal: dict) -> None:
-    """Do (or finish) the moves of an in-place publication; repeatable after a kill."""
-    out = Path(journal["target"])
-    new = set(journal["move"])
-    for k, f in enumerate(f for f in journal["move"] if f != MANIFEST):
-        src = stage / f
-        if src.exists() or src.is_symlink():
-            (out / f).parent.mkdir(parents=True, exist_ok=True)
-            os.replace(src, out / f)
-        if k == 0:
-            _fault("moving")
-    for f in journal["drop"]:
-        if f not in new:
-            with contextlib.suppress(OSError):
-                (out / f).unlink()
-    _fault("moved")
-    if (stage / MANIFEST).exists():
-        os.replace(stage / MANIFEST, out / MANIFEST)  # last: from now on the folder is the new output
-
-
-@contextlib.contextmanager
-def staged_dir(out: str | os.PathLike, command: str = "optocell", overwrite: bool = False,
-               managed_globs: Iterable[str] = (), field: str = "out") -> Iterator[Path]:
-    """Collect a command's output files in a staging folder; publish them as ``out`` at the end.
-
-    ``out`` is claimed first (see :func:`claim_output`). Only when the block finishes without
-    error is the staging folder (with its manifest) swapped in as ``out`` in one rename; on
-    any error (disk full, a kill) ``out`` keeps its previous contents and nothing is left
-    behind (a killed run's staging folder is removed by the next run into ``out``).
-    """
-    path = claim_output(out, command, overwrite, field)
-    try:
-        old_manifest = read_manifest(path)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.staging.{os.getpid()}.", dir=path.parent))
-        os.chmod(tmp, 0o777 & ~_umask())
-        try:
-            yield tmp
-            write_manifest(tmp, command, managed_globs=managed_globs)
-            publish(tmp, path, old_manifest)
-        finally:
-            shutil.rmtree(tmp, ignore_errors=True)
-    finally:
-        release_output(path, field)
-
-
-class ResumableDir:
-    """An output folder written in place during a resumable run (see :func:`resumable_dir`)."""
-
-    def __init__(self, path: Path):
-        self.path = path
-        self.files: Optional[list] = None
-
-    def keep(self, files: Iterable[str]) -> None:
-        """The files (relative paths) that make up this run's output; all others are dropped."""
-        self.files = sorted({Path(f).as_posix() for f in files})
-
-
-@contextlib.contextmanager
-def resumable_dir(out, command: str, managed_globs: Iterable[str] = (), overwrite: bool = False,
-                  field: str = "out") -> Iterator[ResumableDir]:
-    """An output folder that a run fills as it goes (``batch``: one JSON per finished cell, so
-    that a killed run resumes), claimed and locked for the run.
-
-    While the run goes on the manifest says ``complete: false`` and lists ``managed_globs``
-    (``cells/*.json``), so the next run recognises the files as optocell's. At the end the
-    files given to :meth:`ResumableDir.keep` are published as the folder's whole content in one
-    rename (hard links, no copies): results of cells no longer in the data, old tables and old
-    plots are gone. A run that fails before writing anything leaves no folder behind.
-    """
-    path = claim_output(out, command, overwrite, field)
-    try:
-        created = not path.exists()
-        old = read_manifest(path)
-        path.mkdir(parents=True, exist_ok=True)
-        globs = set(managed_globs) | set((old or {}).get("managed_globs", []))
-        write_manifest(path, command, complete=False, managed_globs=globs, files=(old or {}).get("files", []))
-        folder = ResumableDir(path)
-        try:
-            yield folder
-        except BaseException:
-            if created and not [f for f in _all_files(path) if f != MANIFEST]:
-                shutil.rmtree(path, ignore_errors=True)
-            raise
-        files = folder.files if folder.files is not None else [f for f in _all_files(path) if f != MANIFEST]
-        old = dict(read_manifest(path) or {})
-        old["files"] = sorted(set(old.get("files", [])) | set(files))  # written in place by this run: ours
-        tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.staging.{os.getpid()}.", dir=path.parent))
-        os.chmod(tmp, 0o777 & ~_umask())
-        try:
-            for f in files:
-                _link_or_copy(path / f, tmp / f)
-            write_manifest(tmp, command, managed_globs=managed_globs, files=files)
-            publish(tmp, path, old)
-        finally:
-            shutil.rmtree(tmp, ignore_errors=True)
-    finally:
-        release_output(path, field)
-
-
-__all__ = ["ResumableDir", "resumable_dir", "atomic_path", "write_text", "write_bytes", "write_json", "write_csv", "dumps_json", "plain",
-           "NonFiniteResult", "MANIFEST", "claim_output", "release_output", "release_all_outputs", "staged_dir",
-           "publish", "read_manifest", "write_manifest", "unknown_files", "is_output_folder", "clean_stale_staging"]

@@ -23,7 +23,7 @@ from typing import Optional
 
 import numpy as np
 
-from .atomic import atomic_path
+from ..atomicfile import atomic_path
 
 
 def _cells(mesh):

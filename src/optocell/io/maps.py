@@ -58,7 +58,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..tractionmaps import TractionMaps
-from .atomic import atomic_path
+from ..atomicfile import atomic_path
 
 log = logging.getLogger(__name__)
 

@@ -133,7 +133,7 @@ def write_model_maps(folder, system, frames: list, spacing_um: float, *, substra
     """
     from pathlib import Path
 
-    from ..io.atomic import write_json
+    from ..io.jsoncsv import write_json
     from ..io.maps import write_maps
     from ..tractionmaps import TractionMaps
 

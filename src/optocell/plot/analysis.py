@@ -24,7 +24,7 @@ def _axes(ax, figsize=(5.0, 3.8)):
 
 def save(ax, path: str | os.PathLike, dpi: int = 150):
     """Atomically save the figure holding ``ax`` (format from the extension)."""
-    from ..io.atomic import atomic_path
+    from ..atomicfile import atomic_path
 
     from .common import keep_text_inside
 

@@ -165,7 +165,7 @@ def save(fig_or_axes, path, dpi: int = 130, **savefig_kw) -> None:
 
     The format follows the extension of ``path``.
     """
-    from ..io.atomic import atomic_path
+    from ..atomicfile import atomic_path
 
     fig = figure_of(fig_or_axes)
     _ensure_canvas(fig)

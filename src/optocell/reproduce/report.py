@@ -126,7 +126,8 @@ def document(sections, record: dict) -> dict:
 
 def write_report(out: Path, sections, record: dict, figures: bool = True) -> dict:
     """Write report.md, report.json (and the figures) into the folder ``out``; returns the document."""
-    from ..io.atomic import write_json, write_text
+    from ..io.atomic import write_text
+    from ..io.jsoncsv import write_json
 
     out = Path(out)
     if figures:
