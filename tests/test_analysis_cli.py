@@ -88,7 +88,7 @@ def test_subprocess_json(samples):
 def _bad_inputs(samples, tmp):
     junk = tmp / "junk.tif"
     junk.write_bytes(b"\x00\x01 this is not a tiff")
-    from optocell.imaging import write_image
+    from optocell.imagefiles import write_image
 
     write_image(tmp / "empty.png", np.zeros((200, 200), np.uint8))
     write_image(tmp / "small.png", np.ones((50, 50), np.uint8))

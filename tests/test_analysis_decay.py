@@ -40,7 +40,7 @@ def test_custom_model_profile_and_table():
 
 
 def test_off_centre_polygon_and_mask_outlines_agree():
-    from optocell.imaging import PixelGrid
+    from optocell.pixelgrid import PixelGrid
 
     c = (4.0, -3.0)
     g = _grid(decay_length_um=8.7, center_um=c)
@@ -96,7 +96,7 @@ def test_plot_decay_returns_axes():
 
 
 def test_disc_model_on_mask_outline():
-    from optocell.imaging import PixelGrid
+    from optocell.pixelgrid import PixelGrid
 
     g = _grid(decay_length_um=6.0, profile="disc_model", spacing_um=0.5)
     pg = PixelGrid((201, 201), 0.4)

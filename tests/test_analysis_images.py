@@ -12,7 +12,7 @@ from optocell.analysis.images import analyze_images, read_manifest
 from optocell.analysis.samples import disc_mask, fibre_image, write_cell_set
 from optocell.cli import main
 from optocell.errors import InputError
-from optocell.imaging import write_image
+from optocell.imagefiles import write_image
 
 
 @pytest.fixture(scope="module")

@@ -9,7 +9,9 @@ pytest.importorskip("skimage")
 pytest.importorskip("gmsh")
 pytest.importorskip("skfem")
 
-from optocell import imaging as im
+from optocell import pixelgrid
+from optocell import maskgeometry
+from optocell import orientation
 from optocell.analysis import decay as D
 from optocell.analysis.samples import stripes_image
 
@@ -39,10 +41,10 @@ def test_model_lp_recovered_from_fe_disc(lp):
 
 
 def _mask_pattern():
-    g = im.PixelGrid((161, 161), 0.5)
+    g = pixelgrid.PixelGrid((161, 161), 0.5)
     X, Y = g.pixel_centres()
     mask = X**2 + Y**2 <= R**2
-    polys = im.mask_to_polygons(mask, 0.5)
+    polys = maskgeometry.mask_to_polygons(mask, 0.5)
     return mask, patterns.from_polygons(polys, outline=polys[0], name="mask-disc")
 
 
@@ -57,7 +59,7 @@ def test_mask_pattern_energy_matches_disc():
 @pytest.mark.parametrize("angle,spec", [(90.0, "y"), (0.0, "x")])
 def test_actin_image_motor_equals_uniaxial(angle, spec):
     mask, pat = _mask_pattern()
-    f = im.orientation_field(stripes_image((161, 161), angle, 12.0), 0.5, mask=mask)
+    f = orientation.orientation_field(stripes_image((161, 161), angle, 12.0), 0.5, mask=mask)
     m = Model()
     e_img = solve_static(build_system(pat, m, MotorField(f"actin {angle}", tensor_func=f)), 1.0).strain_energy_pJ
     e_ref = solve_static(build_system(pat, m, spec), 1.0).strain_energy_pJ

@@ -198,7 +198,7 @@ def test_mesh_msh_has_named_physical_groups(tmp_path):
 def test_image_driven_disc_reproduces_motor_y(tmp_path, capsys):
     """A disc mask + an actin image of fibres along y reproduce --motor y (issue 6) within 1 %."""
     pytest.importorskip("skimage")
-    from optocell.imaging import write_image
+    from optocell.imagefiles import write_image
 
     px = 0.25
     n = 200

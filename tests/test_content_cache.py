@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from optocell import imaging as im
+from optocell import orientation
 from optocell import patterns, system as sysmod
 from optocell.errors import InputError
 from optocell.motor import MotorField, motor_field, uniaxial
@@ -66,10 +66,10 @@ def test_orientation_field_content_key_follows_the_image():
     from optocell.analysis.samples import stripes_image
 
     img = stripes_image((41, 41), 30.0, 6.0)
-    f1 = im.orientation_field(img, 0.5)
-    f2 = im.orientation_field(img.copy(), 0.5)
-    f3 = im.orientation_field(stripes_image((41, 41), 60.0, 6.0), 0.5)
-    f4 = im.orientation_field(img, 0.25)
+    f1 = orientation.orientation_field(img, 0.5)
+    f2 = orientation.orientation_field(img.copy(), 0.5)
+    f3 = orientation.orientation_field(stripes_image((41, 41), 60.0, 6.0), 0.5)
+    f4 = orientation.orientation_field(img, 0.25)
     assert f1.content_key() == f2.content_key()
     assert len({f1.content_key(), f3.content_key(), f4.content_key()}) == 3
     assert MotorField("actin", tensor_func=f1) == MotorField("actin", tensor_func=f2)

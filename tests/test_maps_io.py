@@ -180,7 +180,7 @@ def test_bad_files_are_one_line(tmp_path, setup, expected):
 
 
 def test_masks_resampled_by_area_and_holes_filled(tmp_path):
-    from optocell.imaging import write_image
+    from optocell.imagefiles import write_image
 
     fine = np.zeros((40, 60), bool)  # 4 mask pixels per map pixel on a 10 x 15 grid
     fine[8:32, 12:48] = True

@@ -30,7 +30,8 @@ def samples(tmp_path_factory):
     """The three masks of ``optocell analyze samples`` (made as write_samples makes them,
     without its slow fibre images)."""
     from optocell.analysis import samples as S
-    from optocell.imaging import PixelGrid, write_image
+    from optocell.imagefiles import write_image
+    from optocell.pixelgrid import PixelGrid
 
     d = tmp_path_factory.mktemp("samples")
     write_image(d / "actin_mask.png", S.disc_mask((256, 256), 110.0))
@@ -45,7 +46,7 @@ def test_sample_masks_write_every_file(tmp_path, samples, capsys, mask, px):
     out, d = _static_out(tmp_path, samples / mask, px, mask)
     capsys.readouterr()
     from optocell import analytic
-    from optocell.imaging import read_image
+    from optocell.imagefiles import read_image
 
     # the adhesive area is the mask's pixel count (the outline follows the pixel edges)
     n_px = np.count_nonzero(read_image(samples / mask) > 0)
@@ -60,7 +61,7 @@ def test_sample_masks_write_every_file(tmp_path, samples, capsys, mask, px):
 
 
 def _write(tmp_path, name, mask):
-    from optocell.imaging import write_image
+    from optocell.imagefiles import write_image
 
     p = tmp_path / name
     write_image(p, (mask * 255).astype(np.uint8))
@@ -81,7 +82,7 @@ def test_h_mask_writes_every_file_and_profiles_along_rays(tmp_path, capsys):
 
 
 def test_ring_mask_keeps_its_hole(tmp_path, capsys):
-    from optocell.imaging import mask_pattern
+    from optocell.maskgeometry import mask_pattern
 
     px, n = 0.25, 200
     yy, xx = np.mgrid[0:n, 0:n]

@@ -100,15 +100,15 @@ def test_memory_limit_and_force(monkeypatch, caplog):
 
 
 def test_large_image_refused_before_reading(tmp_path, monkeypatch, capsys):
-    from optocell.imaging import write_image
+    from optocell.imagefiles import write_image
 
     img = (np.random.default_rng(0).random((64, 96)) * 255).astype(np.uint8)
     f = tmp_path / "a.tif"
     write_image(f, img)
     monkeypatch.setenv("OPTOCELL_MEMORY_LIMIT_GB", "1e-4")  # 100 kB: the 64 x 96 image needs ~0.8 MB
-    import optocell.imaging
+    import optocell.imagefiles
 
-    monkeypatch.setattr(optocell.imaging, "_load_array", lambda *a, **k: pytest.fail("pixels read"))
+    monkeypatch.setattr(optocell.imagefiles, "_load_array", lambda *a, **k: pytest.fail("pixels read"))
     assert main(["analyze", "actin", str(f), "--json"]) == 1
     one_line(capsys, "IMAGE", "64 × 96", "GB", "--force")
 
@@ -140,7 +140,7 @@ def test_actin_sigma_bounded(tmp_path, capsys):
     with pytest.raises(InputError, match=r"^sigma: must be at most 16 px"):
         analyze_actin(img, sigma_px=1e6)
     assert analyze_actin(img, sigma_px=16).n_pixels == 64 * 64
-    from optocell.imaging import write_image
+    from optocell.imagefiles import write_image
 
     write_image(tmp_path / "a.tif", (img * 255).astype(np.uint8))
     t0 = time.perf_counter()

@@ -116,7 +116,7 @@ def test_every_json_is_strict(tmp_path, capsys):
 
 # ------------------------------------------------------------------------ item 13
 def test_static_actin_constant_image_refused(tmp_path, capsys):
-    from optocell.imaging import write_image
+    from optocell.imagefiles import write_image
 
     write_image(tmp_path / "flat.tif", np.full((64, 64), 1000, np.uint16))
     assert main(["static", "--actin", str(tmp_path / "flat.tif"), "--pixel-size", "0.5", *ST]) == 1

@@ -37,7 +37,8 @@ _LAZY = {
     "Protocol": "timecourse", "simulate": "timecourse", "energy_trace": "timecourse", "TimeCourse": "timecourse",
     "Rectangular": "activation", "Exponential": "activation", "DoubleSigmoid": "activation",
     "PulseTrain": "activation", "NoActivation": "activation", "make_profile": "activation",
-    "analytic": None, "fit": None, "analysis": None, "plot": None, "batch": None, "imaging": None,
+    "analytic": None, "fit": None, "analysis": None, "plot": None, "batch": None,
+    "imagefiles": None, "pixelgrid": None, "maskgeometry": None, "orientation": None,
 }
 
 

@@ -27,7 +27,7 @@ The photoactivated stress can have its own orientation (``pa_motor`` of
 T_bck(t) N_back + T_act(t) N_pa.
 
 A :class:`MotorField` can also carry a pointwise tensor function (e.g. from an actin image,
-``optocell.imaging``): ``tensor_func(xy) -> (2, 2, n)``.
+``optocell.orientation``): ``tensor_func(xy) -> (2, 2, n)``.
 """
 
 from __future__ import annotations
@@ -64,7 +64,7 @@ class MotorField:
     A pointwise field (``tensor_func``) needs a ``content_key``: a string that changes whenever
     the function's values change (its builder computes it, e.g. a hash of the image and the
     parameters). If not given, ``tensor_func.content_key()`` is used when the function has one
-    (:class:`optocell.imaging.OrientationField` does).
+    (:class:`optocell.orientation.OrientationField` does).
 
     Examples
     --------

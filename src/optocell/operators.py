@@ -230,7 +230,7 @@ def persistent(mesh: Mesh, motor: MotorField = None) -> bool:
     """Only content-keyed inputs go to the disk cache.
 
     Region tensors are content; a pointwise field qualifies when its function computes its own
-    content key from its data (e.g. :class:`optocell.imaging.OrientationField` hashes the image
+    content key from its data (e.g. :class:`optocell.orientation.OrientationField` hashes the image
     and parameters). A hand-given ``content_key`` is trusted within a process, not across them.
     """
     if not getattr(mesh, "key", None):

@@ -5,12 +5,12 @@ internal units: traction kPa (= nN/µm²), displacement µm, grid spacing µm, t
 
 Axis convention (kept everywhere in optocell's maps, docs/maps.md): arrays are indexed
 ``[frame, row, column]``; **x grows with the column index and y grows towards row 0** (row 0 is
-the top row of the image; y points up, as in :mod:`optocell.imaging` and in the model's pattern
+the top row of the image; y points up, as in :mod:`optocell.pixelgrid` and in the model's pattern
 coordinates), so pixel ``[i, j]``'s centre is ``(x0 + j p, y0 − i p)`` with ``origin_um`` =
 ``(x0, y0)`` pixel ``[0, 0]``'s centre and ``p`` the spacing. ``tx``/``ux`` are the components
 along +x, ``ty``/``uy`` along +y (up). TFM software writes image arrays whose y component is
 along increasing row (pyTFM, Easy-to-use TFM): :mod:`optocell.io.maps` negates it on reading and
-back on writing. The readers' default origin puts the grid's centre at (0, 0) (imaging's
+back on writing. The readers' default origin puts the grid's centre at (0, 0) (pixelgrid's
 ``origin="center"``).
 
 It lives in the core (a plain frozen dataclass between stages, like :mod:`optocell.shapes`) so
@@ -83,7 +83,7 @@ class TractionMaps:
         if not (p > 0 and np.isfinite(p)):
             raise InputError(f"pixel_um: must be a finite number > 0 µm, got {self.pixel_um!r}")
         put("pixel_um", p)
-        if self.origin_um is None:  # the grid's centre at (0, 0), as imaging's origin="center"
+        if self.origin_um is None:  # the grid's centre at (0, 0), as pixelgrid's origin="center"
             ny, nx = tx.shape[1:]
             put("origin_um", (-(nx - 1) / 2 * p, (ny - 1) / 2 * p))
         ox, oy = (float(v) for v in self.origin_um)

@@ -1,6 +1,6 @@
 """Actin fibre order of a cell image (Fig. S1e).
 
-The local fibre orientation comes from the structure tensor (:mod:`optocell.imaging`,
+The local fibre orientation comes from the structure tensor (:mod:`optocell.orientation`,
 ``skimage.feature.structure_tensor`` with integration window ``sigma_px``, default 2 px):
 the fibre direction is perpendicular to the dominant intensity gradient; the local
 coherence ``c = (λ1 - λ2)/(λ1 + λ2)`` in [0, 1] measures how well defined it is.
@@ -15,7 +15,7 @@ isotropic noise ≈ 0 (≈ 1/sqrt(number of independent windows)).
 
 Angle convention: ``mean_angle_deg`` in [0, 180) is the direction ALONG the fibres,
 measured counter-clockwise from the image +x axis (increasing column) with y pointing UP
-(i.e. towards decreasing row index), as in :mod:`optocell.imaging`.
+(i.e. towards decreasing row index), as in :mod:`optocell.pixelgrid`.
 """
 
 from __future__ import annotations
@@ -98,7 +98,8 @@ def check_sigma(sigma_px: float, shape) -> float:
 
 def analyze_actin(image: np.ndarray, mask: np.ndarray | None = None, sigma_px: float = 2.0, weighting: str = "coherence") -> ActinResult:
     """Orientation field, global order parameter and mean fibre angle of an actin image."""
-    from ..imaging import check_mask, local_orientation
+    from ..imagefiles import check_mask
+    from ..orientation import local_orientation
 
     img = np.asarray(image, float)
     if img.ndim != 2:

@@ -71,7 +71,7 @@ def compute_threshold(values: np.ndarray, method) -> float:
     method = parse_threshold(method)
     if not isinstance(method, str):
         return float(method)
-    from ..imaging import skimage_module
+    from ..imagefiles import skimage_module
 
     filters = skimage_module("filters")
     v = np.asarray(values, float).ravel()
@@ -85,7 +85,7 @@ def analyze_adhesion(image: np.ndarray, mask: np.ndarray, pixel_size_um: float, 
     from scipy import ndimage
 
     from ..errors import require_finite, require_positive
-    from ..imaging import check_mask
+    from ..imagefiles import check_mask
 
     img = np.asarray(image, float)
     if img.ndim != 2:

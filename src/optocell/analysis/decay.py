@@ -210,7 +210,7 @@ class Outline:
         if self.kind == "disc":
             return math.pi * self.radius_um**2
         if self.kind == "polygon":
-            from ..imaging import polygon_area
+            from ..maskgeometry import polygon_area
 
             return abs(polygon_area(self.polygon_um))
         return float(np.count_nonzero(self._sdf > 0)) * self._grid.pixel_size_um**2
@@ -257,7 +257,7 @@ def polygon_outline(xy) -> Outline:
         raise InputError("polygon: vertices must be finite numbers")
     if len(P) > 3 and np.allclose(P[0], P[-1]):
         P = P[:-1]
-    from ..imaging import polygon_area
+    from ..maskgeometry import polygon_area
 
     if abs(polygon_area(P)) <= 0:
         raise InputError("polygon: vertices enclose no area")
@@ -304,14 +304,15 @@ def _is_number(s: str) -> bool:
 
 
 def mask_outline(mask: np.ndarray, pixel_size_um: float, origin="center") -> Outline:
-    """Outline from a binary mask image (coordinate convention of :mod:`optocell.imaging`).
+    """Outline from a binary mask image (coordinate convention of :mod:`optocell.pixelgrid`).
 
     The signed distance is computed on the pixel grid with Euclidean distance transforms
     (±half a pixel so that the edge lies between the last inside and first outside pixel).
     """
     from scipy import ndimage
 
-    from ..imaging import PixelGrid, check_mask
+    from ..imagefiles import check_mask
+    from ..pixelgrid import PixelGrid
 
     m = check_mask(mask, field="mask")
     g = PixelGrid(m.shape, pixel_size_um, origin)

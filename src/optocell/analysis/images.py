@@ -114,7 +114,7 @@ def _unit_suffix(metric: str) -> str:
 
 def analyze_images(rows, kind: str = "actin", metric: str | None = None, *, pixel_size_um: float = 1.0, sigma_px: float = 2.0, weighting: str = "coherence", threshold="otsu", background: float = 0.0) -> ImageSetResult:
     """Per-cell image analysis for every manifest row, then ANOVA/Tukey of ``metric``."""
-    from ..imaging import check_mask, read_image, read_mask
+    from ..imagefiles import check_mask, read_image, read_mask
     from .energy import anova_tukey
 
     if kind not in KINDS:

@@ -13,7 +13,7 @@ actin.tif          16-bit fibre image, fibres at 30° (ccw from +x, y up), nomin
 actin_mask.png     cell mask for the actin image (disc)
 vinculin.tif       16-bit focal-adhesion image (Gaussian blobs + background)
 cell_mask.png      cell mask for the vinculin image (disc)
-disc_mask.png      1000 µm² disc at 0.5 µm/px, for ``imaging.mask_to_polygons``
+disc_mask.png      1000 µm² disc at 0.5 µm/px, for ``maskgeometry.mask_to_polygons``
 cells/, *_manifest.csv  3 conditions × 4 cells of actin/vinculin images for ``analyze images``
 truth.json         the parameters used (decay length, angle, order, blob area, ...)
 README.txt         commands to try
@@ -197,7 +197,7 @@ CELL_SET = {"disc": 6.0, "donut": 6.0, "hazard": 1.5}  #: condition -> von-Mises
 
 def write_cell_set(out: Path, n_cells: int = 4, shape=(128, 128)) -> dict:
     """Per-cell actin + vinculin images and masks under ``out/cells`` and two manifests."""
-    from ..imaging import write_image
+    from ..imagefiles import write_image
     from ..io.jsoncsv import write_csv
 
     a_rows, v_rows = [], []
@@ -221,7 +221,7 @@ def write_cell_set(out: Path, n_cells: int = 4, shape=(128, 128)) -> dict:
 
 def write_samples(out_dir: str | os.PathLike) -> dict:
     """Write every sample input into ``out_dir`` (atomically, file by file); returns the truth."""
-    from ..imaging import write_image
+    from ..imagefiles import write_image
     from ..io.atomic import write_text
     from ..io.jsoncsv import write_csv, write_json
 
@@ -250,7 +250,7 @@ def write_samples(out_dir: str | os.PathLike) -> dict:
     truth["adhesion"] = {"file": "vinculin.tif", "mask": "cell_mask.png", "pixel_size_um": p, "area_um2": float(blobs.sum()) * p * p}
     # 5. disc mask for the model converters
     pd = 0.5
-    from ..imaging import PixelGrid
+    from ..pixelgrid import PixelGrid
 
     g = PixelGrid((161, 161), pd)
     X, Y = g.pixel_centres()
@@ -270,7 +270,7 @@ def write_samples(out_dir: str | os.PathLike) -> dict:
         "  optocell analyze images actin_manifest.csv --kind actin --json\n"
         "  optocell analyze images vinculin_manifest.csv --kind adhesion --pixel-size 0.2 --json\n\n"
         "Add --out DIR to any of them to write the tables and plots.\n"
-        "In Python: optocell.imaging.mask_to_polygons(optocell.imaging.read_mask('disc_mask.png'), 0.5)\n",
+        "In Python: optocell.maskgeometry.mask_to_polygons(optocell.imagefiles.read_mask('disc_mask.png'), 0.5)\n",
     )
     log.info("wrote sample inputs to %s", out)
     return truth

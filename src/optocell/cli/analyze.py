@@ -115,7 +115,7 @@ def run_decay(args) -> int:
     if len(given) > 1:
         raise InputError("outline: give only one of --polygon or --mask (or --pattern with --area)")
     if args.mask:
-        from ..imaging import read_mask
+        from ..imagefiles import read_mask
 
         if args.pixel_size is None:
             raise InputError("--pixel-size: required with --mask (µm per pixel)")
@@ -181,7 +181,7 @@ def run_energy(args) -> int:
 
 def run_actin(args) -> int:
     from ..analysis.actin import analyze_actin
-    from ..imaging import check_mask, read_image, read_mask
+    from ..imagefiles import check_mask, read_image, read_mask
 
     _check_out(args)
     img = read_image(args.image, field="IMAGE")
@@ -209,7 +209,7 @@ def run_actin(args) -> int:
 
 def run_adhesion(args) -> int:
     from ..analysis.adhesion import analyze_adhesion, parse_threshold
-    from ..imaging import check_mask, read_image, read_mask
+    from ..imagefiles import check_mask, read_image, read_mask
 
     _check_out(args)
     threshold = parse_threshold(args.threshold)

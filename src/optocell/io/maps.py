@@ -172,7 +172,7 @@ def _check_shapes(arrays: dict, source: str) -> None:
 
 
 def _centred_origin(shape, pixel_um: float) -> tuple:
-    """Pixel [0, 0]'s centre when the grid's centre is (0, 0) (imaging's origin='center')."""
+    """Pixel [0, 0]'s centre when the grid's centre is (0, 0) (pixelgrid's origin='center')."""
     ny, nx = shape
     return (-(nx - 1) / 2 * pixel_um, (ny - 1) / 2 * pixel_um)
 

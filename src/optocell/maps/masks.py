@@ -20,7 +20,7 @@ import numpy as np
 from scipy import ndimage
 
 from ..errors import InputError
-from ..imaging import read_mask, skimage_module
+from ..imagefiles import read_mask, skimage_module
 from ..tractionmaps import TractionMaps
 
 __all__ = ["read_mask_file", "mask_on_grid", "apply_mask"]

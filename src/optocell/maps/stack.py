@@ -3,7 +3,7 @@
 :func:`prepare` turns a :class:`~optocell.tractionmaps.TractionMaps` (with its cell mask) and
 the options into what :func:`optocell.maps.fit.fit_maps` needs:
 
-* the pattern: traced from the cell mask (``imaging.mask_pattern``: the mask is both the
+* the pattern: traced from the cell mask (``maskgeometry.mask_pattern``: the mask is both the
   adhesive region and the outline, already in the map's frame, so no registration), or a given
   pattern placed by a registration (offset and rotation, given or fitted; the offset starts at
   the mask's centroid, else at the |T|-weighted centre of the map);
@@ -65,7 +65,7 @@ def pattern_from_mask(mask: np.ndarray, maps, name: str = "mask"):
     which biases σ_back and l_p by several % for a 600 µm² cell; tests/test_map_fit.py).
 
     The pixels' union (shapely, one box per run of a row) is simplified by half a pixel, like
-    :func:`optocell.imaging.mask_to_polygons` (which traces with scikit-image; its import costs
+    :func:`optocell.maskgeometry.mask_to_polygons` (which traces with scikit-image; its import costs
     seconds, this takes milliseconds); holes are filled, the largest component is kept.
     """
     import shapely

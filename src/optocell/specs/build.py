@@ -39,7 +39,8 @@ def build_pattern(v: dict):
 
         return read_pattern_file(v["pattern_file"], field="pattern_file")
     if v.get("pattern_image"):
-        from ..imaging import mask_pattern, read_mask
+        from ..imagefiles import read_mask
+        from ..maskgeometry import mask_pattern
 
         if not v.get("pixel_size"):
             raise InputError("pixel_size: required with pattern_image (µm per pixel)")
@@ -61,7 +62,8 @@ def build_pattern(v: dict):
 
 def build_motor(v: dict, pattern) -> MotorField:
     if v.get("actin"):
-        from ..imaging import orientation_field, read_image
+        from ..imagefiles import read_image
+        from ..orientation import orientation_field
 
         if not v.get("pixel_size"):
             raise InputError("pixel_size: required with actin (µm per pixel)")
