@@ -32,7 +32,7 @@ def main() -> None:
     OUT.mkdir(parents=True, exist_ok=True)
     for name, kw in FIGURES:
         p = oc.make_pattern(name, 1000.0, **kw)
-        pattern_figure(p, build_mesh(p, 2.0), OUT / f"{name}.png", dpi=60)
+        pattern_figure(p, build_mesh(p, 2.0), OUT / f"{name}.png")
         print(f"{name:10s} outline {p.cell_area_um2:8.2f} µm²  -> {OUT / (name + '.png')}")
 
 

@@ -63,7 +63,7 @@ def test_render_of_axes_is_png_of_that_figure():
     from optocell.plot.common import png_bytes
     from optocell.plot.timecourse import energy_figure
 
-    assert pngs["energy.png"] == png_bytes(energy_figure(tc), dpi=130)
+    assert pngs["energy.png"] == png_bytes(energy_figure(tc))
 
 
 def test_scripted_main_calls_never_fork(monkeypatch, tmp_path):

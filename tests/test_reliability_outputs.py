@@ -173,9 +173,9 @@ def test_disk_full_during_plot_leaves_previous_output(tmp_path, monkeypatch, cap
 
 
 def test_disk_full_in_a_new_folder_leaves_nothing(tmp_path, monkeypatch):
-    import optocell.plot.analysis
+    import optocell.plot.common
 
-    monkeypatch.setattr(optocell.plot.analysis, "save", _disk_full)
+    monkeypatch.setattr(optocell.plot.common, "save", _disk_full)
     samples = tmp_path / "s"
     assert main(["analyze", "samples", "--out", str(samples)]) == 0
     out = tmp_path / "decay"

@@ -488,7 +488,8 @@ def _run_sweep(runs, source, out, engine, progress, plot, t_start) -> SweepResul
 
 def sweep_figures(rows: list, swept: list) -> dict:
     """``{file name: PNG bytes}`` of the figures that make this sweep readable."""
-    from ..plot.batch import plot_sweep_fig1, plot_sweep_overview, plot_sweep_vs, png_bytes
+    from ..plot.batch import plot_sweep_fig1, plot_sweep_overview, plot_sweep_vs
+    from ..plot.common import png_bytes
 
     flat = [{**r["inputs"], **{k: v for k, v in r.items() if k != "inputs"}} for r in rows if r["status"] == "ok"]
     figs = {}

@@ -84,7 +84,8 @@ def write_tables(out: Path, rows: list, options: Optional[dict] = None, plot: bo
     written = [write_csv(out / "cells.csv", cell_columns(rows)), write_csv(out / "conditions.csv",
                                                                          condition_columns(rows, options))]
     if plot:
-        from ..plot.batch import plot_parameter_distributions, png_bytes
+        from ..plot.batch import plot_parameter_distributions
+        from ..plot.common import png_bytes
 
         data = png_bytes(plot_parameter_distributions(rows))
         with atomic_path(out / "parameters.png") as tmp:
@@ -121,7 +122,8 @@ def write_cell_outputs(out: Path, cells: list, results: dict, plot: bool = True,
         cols = {k: [t[k] for t in table] for k in (table[0] if table else ())}
         written.append(write_csv(out / f"selection_{safe_name(str(cond))}.csv", cols))
     if plot and rows:
-        from ..plot.batch import contact_sheet_pages, plot_contact_sheet, png_bytes
+        from ..plot.batch import contact_sheet_pages, plot_contact_sheet
+        from ..plot.common import png_bytes
 
         pages = contact_sheet_pages(rows)  # 24 cells a page: contact_sheet.png, contact_sheet_2.png, ...
         for k, page in enumerate(pages, 1):

@@ -131,7 +131,8 @@ def run_decay(args) -> int:
 
     def files(tmp):
         from ..io.jsoncsv import write_csv, write_json
-        from ..plot.analysis import plot_decay, save
+        from ..plot.analysis import plot_decay
+        from ..plot.common import save
 
         ax = plot_decay(res)
         return [write_csv(tmp / "decay_profile.csv", res.profile.as_columns()),
@@ -159,7 +160,8 @@ def run_energy(args) -> int:
 
     def files(tmp):
         from ..io.jsoncsv import write_csv, write_json
-        from ..plot.analysis import plot_energy_increase, plot_normalized_curves, save
+        from ..plot.analysis import plot_energy_increase, plot_normalized_curves
+        from ..plot.common import save
 
         ax1, ax2 = plot_energy_increase(res), plot_normalized_curves(res)
         return [write_csv(tmp / "energy_cells.csv", E.cells_columns(res)),
@@ -194,7 +196,8 @@ def run_actin(args) -> int:
 
     def files(tmp):
         from ..io.jsoncsv import write_json
-        from ..plot.analysis import plot_actin_overlay, save
+        from ..plot.analysis import plot_actin_overlay
+        from ..plot.common import save
 
         ax = plot_actin_overlay(img, res)
         return [write_json(tmp / "actin.json", out), save(ax, tmp / "actin_overlay.png")]
@@ -225,7 +228,8 @@ def run_adhesion(args) -> int:
 
     def files(tmp):
         from ..io.jsoncsv import write_json
-        from ..plot.analysis import plot_adhesion, save
+        from ..plot.analysis import plot_adhesion
+        from ..plot.common import save
 
         ax = plot_adhesion(img, mask, res)
         return [write_json(tmp / "adhesion.json", out), save(ax, tmp / "adhesion.png")]
@@ -253,7 +257,8 @@ def run_images(args) -> int:
 
     def files(tmp):
         from ..io.jsoncsv import write_csv, write_json
-        from ..plot.analysis import plot_image_set, save
+        from ..plot.analysis import plot_image_set
+        from ..plot.common import save
 
         ax = plot_image_set(res)
         return [write_csv(tmp / f"{args.kind}_cells.csv", res.columns()),

@@ -51,11 +51,11 @@ _WARM = ("matplotlib.figure", "matplotlib.backends.backend_agg", "optocell.plot.
          "optocell.fit.photoactivation", "optocell.fit.data")
 
 
-def render(target: str, *args, dpi: int = 130, **kwargs) -> dict:
+def render(target: str, *args, **kwargs) -> dict:
     """Run the figure builder ``target`` ("module:function") and return ``{name: PNG bytes}``.
 
     A builder returns either such a dict itself (e.g. ``optocell.fit.outputs:fit_figures``)
-    or the axes of one figure, which is rendered at ``dpi`` under the name ``kwargs["name"]``.
+    or the axes of one figure, which is rendered (at ``plot.common.DPI``) under the name ``kwargs["name"]``.
     """
     name = kwargs.pop("name", None)
     mod, fn = target.split(":")
@@ -64,7 +64,7 @@ def render(target: str, *args, dpi: int = 130, **kwargs) -> dict:
         return result
     from ..plot.common import png_bytes
 
-    return {name: png_bytes(result, dpi=dpi)}
+    return {name: png_bytes(result)}
 
 
 _OFF, _ON = ("0", "no", "false", "off"), ("", "1", "yes", "true", "on")

@@ -81,7 +81,8 @@ def fit_figures(fit, curve, selection=None, context: str = "", time_axis: str = 
     """``{"fit.png": bytes, ["selection.png": bytes]}`` (the headline fit in fit.png);
     ``context``: the file, pattern and l_p line of the title (:func:`figure_context`);
     ``time_axis``: ``s``, ``min`` or ``pa`` (seconds relative to the PA onset)."""
-    from ..plot.fit import plot_fit_summary, plot_selection, png_bytes
+    from ..plot.fit import plot_fit_summary, plot_selection
+    from ..plot.common import png_bytes
 
     head, desc = headline(fit, selection)
     out = {"fit.png": png_bytes(plot_fit_summary(head, curve, headline=desc["text"], context=context,

@@ -1,39 +1,19 @@
 """Plots of the Fig. S1 analyses. Every function takes ``ax=None`` and returns the axes.
 
 matplotlib is imported lazily; without an ``ax`` a new :class:`matplotlib.figure.Figure`
-(Agg canvas, no pyplot, no global backend change) is created. Save with :func:`save`.
+(Agg canvas, no pyplot, no global backend change) is created. Save with
+:func:`optocell.plot.common.save`.
 """
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
+
+from .common import axes_or_new
 
 
 def _axes(ax, figsize=(5.0, 3.8)):
-    if ax is not None:
-        return ax
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=figsize)
-    FigureCanvasAgg(fig)
-    return fig.add_subplot(1, 1, 1)
-
-
-def save(ax, path: str | os.PathLike, dpi: int = 150):
-    """Atomically save the figure holding ``ax`` (format from the extension)."""
-    from ..atomicfile import atomic_path
-
-    from .common import keep_text_inside
-
-    fig = ax.figure
-    fig.tight_layout()
-    keep_text_inside(fig)  # nothing clipped
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=dpi)
-    return path
+    return axes_or_new(ax, figsize=figsize, layout="tight")
 
 
 def plot_decay(result, ax=None):

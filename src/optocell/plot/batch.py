@@ -11,7 +11,6 @@ import math
 
 import numpy as np
 
-from .fit import png_bytes, save  # noqa: F401  (re-exported: render / atomically save a figure)
 
 #: batch parameters and their axis labels
 PARAM_LABELS = {
@@ -210,7 +209,7 @@ def plot_sweep_overview(rows, swept=(), axes=None):
 
 
 __all__ = ["plot_parameter", "plot_parameter_distributions", "plot_sweep_vs", "plot_sweep_fig1",
-           "plot_sweep_overview", "plot_contact_sheet", "contact_sheet_pages", "key_label", "png_bytes", "save",
+           "plot_sweep_overview", "plot_contact_sheet", "contact_sheet_pages", "key_label",
            "CELLS_PER_PAGE"]
 
 

@@ -149,26 +149,32 @@ def _grow_around_content(fig, pad_in: float = 0.08) -> None:
     fig.set_size_inches(W2, H2)
 
 
-def png_bytes(fig_or_axes, dpi: int = 130, **savefig_kw) -> bytes:
-    """Render a figure (or the figure of some axes) to PNG bytes with Agg (every label kept
-    on the canvas, :func:`keep_text_inside`)."""
+#: the resolution of every optocell figure [dots per inch] (PNG files and the bytes of the figure process)
+DPI = 130
+
+
+def _render(fig_or_axes, target, **savefig_kw) -> None:
+    """The one way a figure is rendered: Agg canvas, every label kept on the canvas
+    (:func:`keep_text_inside`), :data:`DPI`; ``target`` is a file name or a binary buffer."""
     fig = figure_of(fig_or_axes)
     _ensure_canvas(fig)
     keep_text_inside(fig)
+    fig.savefig(target, dpi=DPI, **savefig_kw)
+
+
+def png_bytes(fig_or_axes, **savefig_kw) -> bytes:
+    """A figure (or the figure of some axes) as PNG bytes, drawn as :func:`save` draws it (for
+    writing later, atomically, e.g. from the figure process)."""
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi, **savefig_kw)
+    _render(fig_or_axes, buf, format="png", **savefig_kw)
     return buf.getvalue()
 
 
-def save(fig_or_axes, path, dpi: int = 130, **savefig_kw) -> None:
-    """Save a figure (or the figure of some axes) atomically (temp file, then rename).
-
-    The format follows the extension of ``path``.
-    """
+def save(fig_or_axes, path, **savefig_kw):
+    """Save a figure (or the figure of some axes) atomically (temp file, then rename) at
+    :data:`DPI`; the format follows the extension of ``path``. Returns ``path``."""
     from ..atomicfile import atomic_path
 
-    fig = figure_of(fig_or_axes)
-    _ensure_canvas(fig)
-    keep_text_inside(fig)
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=dpi, **savefig_kw)
+        _render(fig_or_axes, tmp, **savefig_kw)
+    return path

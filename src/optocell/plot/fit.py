@@ -219,24 +219,3 @@ def plot_selection(selection, curve, axes=None):
     axes[0, 0].annotate("A", (0.0, 1.02), xycoords="axes fraction", fontweight="bold")
     axes[1, 0].annotate("B", (0.0, 1.02), xycoords="axes fraction", fontweight="bold")
     return axes
-
-
-def figure_of(ax_or_axes):
-    from .common import figure_of as _f
-
-    return _f(ax_or_axes)
-
-
-def png_bytes(ax_or_axes, dpi: int = 120) -> bytes:
-    """The figure holding ``ax_or_axes`` rendered to PNG (for writing later, atomically)."""
-    from .common import png_bytes as _p
-
-    return _p(ax_or_axes, dpi=dpi)
-
-
-def save(ax_or_axes, path, dpi: int = 120):
-    """Atomically save the figure holding ``ax_or_axes`` to ``path`` (PNG)."""
-    from .common import save as _s
-
-    _s(ax_or_axes, path, dpi=dpi)
-    return path

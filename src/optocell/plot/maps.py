@@ -132,4 +132,4 @@ def map_fit_pngs(*args, **kwargs) -> dict:
     """``{"map_fit.png": bytes}`` of :func:`map_fit_figure` (for the figure process)."""
     from .common import png_bytes
 
-    return {"map_fit.png": png_bytes(map_fit_figure(*args, **kwargs), dpi=110)}
+    return {"map_fit.png": png_bytes(map_fit_figure(*args, **kwargs))}

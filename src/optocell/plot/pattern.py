@@ -66,7 +66,7 @@ def mesh_axes(mesh, pattern=None, ax=None, title=None):
     return ax
 
 
-def pattern_figure(pattern, mesh=None, path=None, dpi: int = 130):
+def pattern_figure(pattern, mesh=None, path=None):
     """Pattern (and, when given, its mesh) side by side; saved when ``path`` is given."""
     n = 1 if mesh is None else 2
     fig, axs = new_figure(1, n, figsize=(5.0 * n, 5.2), squeeze=False)
@@ -77,5 +77,5 @@ def pattern_figure(pattern, mesh=None, path=None, dpi: int = 130):
     if path is not None:
         from .common import save
 
-        save(fig, path, dpi=dpi, bbox_inches="tight")
+        save(fig, path, bbox_inches="tight")
     return axs[0]
