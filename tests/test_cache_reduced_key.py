@@ -7,7 +7,7 @@ from optocell import cache, reduced, reduced_cache
 
 
 def _key(system, local_pa=False):
-    return cache.make_key("reduced", reduced_cache._key_parts(system, reduced_cache._loads(system, local_pa)))
+    return cache.make_key("reduced", reduced_cache._key_parts(system, reduced.load_fields(system, local_pa)))
 
 
 def test_reduced_key_changes_with_every_input(monkeypatch):

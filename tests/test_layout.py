@@ -8,8 +8,6 @@ from pathlib import Path
 
 PKG = Path(__file__).resolve().parents[1] / "src" / "optocell"
 WORKFLOW = ("specs", "io", "fit", "batch", "plot", "cli", "analysis", "reproduce", "maps")
-#: known file circles outside issue 10's scope, with the reason (none may be added)
-KNOWN_CIRCLES = {frozenset({"reduced.py", "reduced_cache.py"}): "the persistent cache stores ReducedModel objects"}
 
 
 def _module_of(rel: str) -> str:
@@ -58,7 +56,7 @@ def test_core_never_imports_the_workflow_layer():
 def test_no_two_files_import_each_other():
     g = _graph()
     pairs = {frozenset({a, b}) for a, deps in g.items() for b in deps if a in g.get(b, ())}
-    assert pairs <= set(KNOWN_CIRCLES), sorted(map(sorted, pairs - set(KNOWN_CIRCLES)))
+    assert not pairs, sorted(map(sorted, pairs))
 
 
 def test_workflow_folders_import_one_way():

@@ -40,8 +40,14 @@ from .laws import canonical_integrator, get_law
 
 log = logging.getLogger(__name__)
 
+__all__ = ["ReducedModel", "ReducedModelError", "ModalSet", "build_reduced_model", "load_fields", "canonical_window",
+           "canonical_tensions", "STATE_VERSION", "DEFAULT_RTOL", "MAX_BASIS", "LADDER"]
+
 DEFAULT_RTOL = 1e-11
 MAX_BASIS = 400
+#: version of :meth:`ReducedModel.to_state` (bump when the state or the basis algorithm changes:
+#: stored states of another version are refused by :meth:`ReducedModel.from_state`)
+STATE_VERSION = 2
 LADDER = 8  #: basis sizes tried for a law: LADDER, 2 LADDER, ... (capped at breakdown / MAX_BASIS)
 
 
@@ -116,6 +122,20 @@ class ModalSet:
     g: np.ndarray  # (size, J) modal loads
 
 
+def _check_products(V, KV, AV, K, A) -> None:
+    """Stored K V, A V must be this system's operators times the basis (one random probe each)
+    and the basis A-orthonormal (V^T A V = I to 1e-8); else :class:`ValueError`."""
+    x = np.random.default_rng(12345).standard_normal(V.shape[1])
+    Vx = V @ x
+    for name, M, MV in (("K", K, KV), ("A", A, AV)):
+        ref = M @ Vx
+        if not np.linalg.norm(MV @ x - ref) <= 1e-10 * max(np.linalg.norm(ref), 1e-300):
+            raise ValueError(f"stored {name} V is not this system's {name} times the basis")
+    err = float(np.max(np.abs(V.T @ AV - np.eye(V.shape[1]))))
+    if not err <= 1e-8:
+        raise ValueError(f"stored basis is not A-orthonormal for this system (max |V^T A V - I| = {err:.1e})")
+
+
 class ReducedModelError(RuntimeError):
     """The reduced model cannot reach its accuracy target for this protocol."""
 
@@ -123,14 +143,21 @@ class ReducedModelError(RuntimeError):
 class ReducedModel:
     """Ritz-mode model of one :class:`~optocell.system.System` for its load fields."""
 
-    def __init__(self, system, loads: np.ndarray, rtol: float = DEFAULT_RTOL):
+    def __init__(self, system, loads: np.ndarray, rtol: float = DEFAULT_RTOL, *, state: "dict | None" = None):
+        """The model of ``system`` for ``loads`` (n, J): built by Lanczos, or, with ``state``
+        (from :meth:`to_state`), restored from it and checked against the system's operators
+        (a state that does not belong to them raises :class:`ValueError`)."""
         self.system = system
         self.rtol = rtol
         self.K = system.K
         self.A = system.A
-        self.solver = system.static_solver
         loads = np.atleast_2d(np.asarray(loads, dtype=float).T).T  # (n, J)
         self.loads = loads
+        self._sets: dict = {}
+        if state is not None:
+            self._set_state(state)
+            self._modes()
+            return
         n = loads.shape[0]
         self._cap = 64
         self._m = 0
@@ -140,7 +167,6 @@ class ReducedModel:
         self._queue: list = []
         self.checked_shifts: set = set()
         self.trusted: dict = {}  # run_key (law, τ, dt, J, canonical window) -> basis size (size_for)
-        self._sets: dict = {}
         self.traj_rtol = 1e-8
         self.breakdown = False
         for j in range(loads.shape[1]):
@@ -148,6 +174,61 @@ class ReducedModel:
             self._add(b, seed=True)
         self._extend(8)
         self._modes()
+
+    @property
+    def solver(self):
+        """The static factorization of A (made on first need: a restored model may never need it)."""
+        return self.system.static_solver
+
+    # -- state (serialisation) ------------------------------------------------------
+    def to_state(self) -> dict:
+        """Everything that determines this model, as a plain dict of arrays and scalars (versioned,
+        :data:`STATE_VERSION`): the basis V with K V and A V exactly as built (so the Ritz modes of
+        a restored model are bit-identical to those of this one), the unexpanded Krylov queue, the
+        verified shifts and the trusted sizes of the runs (law, τ, dt, J, window) checked so far."""
+        return {
+            "version": STATE_VERSION,
+            "V": np.ascontiguousarray(self._V), "KV": np.ascontiguousarray(self._KV),
+            "AV": np.ascontiguousarray(self._AV),
+            "queue": np.asarray(self._queue, dtype=np.int64),
+            "shifts": np.asarray(sorted(float(z) for z in self.checked_shifts), dtype=float),
+            "trusted": [[list(k), int(size)] for k, size in self.trusted.items()],
+            "breakdown": bool(self.breakdown), "traj_rtol": float(self.traj_rtol), "rtol": float(self.rtol),
+        }
+
+    @classmethod
+    def from_state(cls, system, loads: np.ndarray, state: dict) -> "ReducedModel":
+        """The model of :meth:`to_state`'s ``state`` for ``system`` and ``loads``, checked (a
+        random probe) to be built from this system's K and A, A-orthonormal to 1e-8 and of
+        version :data:`STATE_VERSION`; else :class:`ValueError`. The Ritz modes are recomputed
+        from the basis (they follow the current code); the static factorization is made only
+        when the basis has to grow."""
+        return cls(system, loads, float(state.get("rtol", DEFAULT_RTOL)), state=state)
+
+    def _set_state(self, z: dict) -> None:
+        if z.get("version") != STATE_VERSION:
+            raise ValueError(f"reduced model state version {z.get('version')!r}, this optocell reads {STATE_VERSION}")
+        V = np.asarray(z["V"], dtype=float)
+        n, m = V.shape
+        if n != self.loads.shape[0] or m == 0:
+            raise ValueError("stored reduced model does not match the system's size")
+        KV, AV = np.asarray(z["KV"], dtype=float), np.asarray(z["AV"], dtype=float)
+        if KV.shape != V.shape or AV.shape != V.shape:
+            raise ValueError("stored K V / A V do not match the basis")
+        _check_products(V, KV, AV, self.K, self.A)
+        self._cap, self._m = max(64, m), m
+        for name, M in (("_Vbuf", V), ("_KVbuf", KV), ("_AVbuf", AV)):
+            buf = np.zeros((n, self._cap), order="F")
+            buf[:, :m] = M
+            setattr(self, name, buf)
+        self._queue = [int(i) for i in z["queue"]]
+        if any(i < 0 or i >= m for i in self._queue):
+            raise ValueError("stored Krylov queue points outside the basis")
+        self.checked_shifts = {float(x) for x in z["shifts"]}
+        self.trusted = {tuple(k): int(size) for k, size in z["trusted"]}
+        if any(not 0 < size <= m for size in self.trusted.values()):
+            raise ValueError("stored trusted basis sizes exceed the basis")
+        self.traj_rtol, self.breakdown = float(z["traj_rtol"]), bool(z["breakdown"])
 
     # -- basis construction ---------------------------------------------------------
     def _add(self, w, seed=False) -> bool:
@@ -462,8 +543,12 @@ def build_reduced_model(system, local_pa: bool) -> ReducedModel:
 
     The builder behind :func:`optocell.reduced_cache.reduced_model`'s per-system cache (a persistent cache wraps it).
     """
+    return ReducedModel(system, load_fields(system, local_pa))
+
+
+def load_fields(system, local_pa: bool) -> np.ndarray:
+    """The load fields (n, J) of a reduced model: the motor load, and the PA-region load."""
     ops = system.ops
-    loads = np.column_stack([ops.f_motor, ops.f_pa]) if local_pa else ops.f_motor[:, None]
-    return ReducedModel(system, loads)
+    return np.column_stack([ops.f_motor, ops.f_pa]) if local_pa else ops.f_motor[:, None]
 
 

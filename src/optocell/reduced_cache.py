@@ -1,6 +1,8 @@
 """Reduced models in the persistent disk cache (:mod:`optocell.cache`, kind ``reduced``).
 
-A :class:`~optocell.reduced.ReducedModel` is grown for the protocols it has served: its
+A :class:`~optocell.reduced.ReducedModel` owns its serialisation (``to_state`` / ``from_state``:
+a plain, versioned dict of arrays and scalars); this module only stores states, as arrays, and
+reads them back. A model is grown for the protocols it has served: its
 A-orthonormal basis V, the Ritz modes (κ, Q, modal loads g), the backward-Euler shifts it has
 verified and the (law, τ, dt, loads) runs whose full-space trajectory residual it has checked.
 All of that is deterministic given the system, so it is stored under a content key of the
@@ -11,8 +13,10 @@ not verified yet (a new step size or law) is verified and grown as usual, with t
 factorization made on first need.
 
 The stored arrays are checksummed (a bad entry is rebuilt, see :mod:`optocell.cache`); on top,
-the stored K V and A V must be this system's operators times the basis (a random probe) and the
-basis A-orthonormal to 1e-8, else the entry is not used. K V and A V are stored as built, so
+``from_state`` refuses a state of another version, or whose K V and A V are not this system's
+operators times the basis (a random probe), or whose basis is not A-orthonormal to 1e-8: the
+entry is then rebuilt. The state version is part of the key, so entries of older versions are
+never found. K V and A V are stored as built, so
 a restored model gives bit-identical Ritz modes (a process that loads the model and one that
 built it fit the same numbers).
 """
@@ -27,27 +31,12 @@ from . import reduced as _r
 
 log = logging.getLogger(__name__)
 
-#: bump when the stored state or the reduced model's algorithm changes
-_FORMAT = "1"
+__all__ = ["reduced_model", "load_or_build", "save", "state_to_arrays", "arrays_to_state"]
 
-
-class _LazyStaticSolver:
-    """Stands in for ``system.static_solver`` until a solve is needed (extending the basis)."""
-
-    def __init__(self, system):
-        self._system = system
-
-    def solve(self, b):
-        return self._system.static_solver.solve(b)
-
-    @property
-    def backend(self):
-        return self._system.static_solver.backend
-
-
-def _loads(system, local_pa: bool) -> np.ndarray:
-    ops = system.ops
-    return np.column_stack([ops.f_motor, ops.f_pa]) if local_pa else ops.f_motor[:, None]
+#: bump when the cache's array encoding of a state changes; the state's own version
+#: (:data:`optocell.reduced.STATE_VERSION`) is part of the key too, so entries of another version
+#: are never found, let alone misread (they age out of the cache)
+_FORMAT = "2"
 
 
 def _key_parts(system, loads: np.ndarray) -> list:
@@ -56,7 +45,7 @@ def _key_parts(system, loads: np.ndarray) -> list:
     from .operators import mesh_digest
 
     ops = system.ops
-    return [_FORMAT, mesh_digest(ops.mesh), ops.motor.key(), repr(system.model), np.ascontiguousarray(loads),
+    return [_FORMAT, _r.STATE_VERSION, mesh_digest(ops.mesh), ops.motor.key(), repr(system.model), np.ascontiguousarray(loads),
             _r.DEFAULT_RTOL, _r.MAX_BASIS, int(ops.n_dofs), _r.LADDER]
 
 
@@ -69,97 +58,48 @@ def _persistent(system) -> bool:
 
 
 # -- state <-> arrays --------------------------------------------------------------------------
-def _json_array(obj) -> np.ndarray:
+#: the scalars of a state, stored as one float array
+_SCALARS = ("version", "breakdown", "traj_rtol", "rtol")
+
+
+def state_to_arrays(state: dict) -> dict:
+    """A :meth:`~optocell.reduced.ReducedModel.to_state` state as the cache's arrays (the
+    trusted run keys as JSON bytes, the scalars as one float array)."""
     import json
 
-    return np.frombuffer(json.dumps(obj).encode(), dtype=np.uint8)
+    arrays = {k: np.asarray(v) for k, v in state.items() if k not in _SCALARS and k != "trusted"}
+    arrays["trusted"] = np.frombuffer(json.dumps(state["trusted"]).encode(), dtype=np.uint8)
+    arrays["scalars"] = np.asarray([float(state[k]) for k in _SCALARS], dtype=float)
+    return arrays
 
 
-def _from_json_array(a) -> object:
+def arrays_to_state(z: dict) -> dict:
+    """The state :func:`state_to_arrays` stored (checked by ``ReducedModel.from_state``)."""
     import json
 
-    return json.loads(bytes(np.asarray(a, dtype=np.uint8)).decode())
-
-
-def state_arrays(rm) -> dict:
-    """What determines ``rm``: the basis V with K V and A V exactly as built (so the Ritz modes of a
-    restored model are bit-identical to those of the model that was stored, and engines that load
-    it agree with one that built it), the unexpanded Krylov queue, verified shifts and runs."""
-    shifts = np.asarray(sorted(float(z) for z in rm.checked_shifts), dtype=float)
-    trusted = [[list(k), int(size)] for k, size in rm.trusted.items()]  # run keys (law, τ, dt, J, ...) -> size
-    return {
-        "V": np.ascontiguousarray(rm._V), "KV": np.ascontiguousarray(rm._KV), "AV": np.ascontiguousarray(rm._AV),
-        "queue": np.asarray(rm._queue, dtype=np.int64), "shifts": shifts,
-        "trusted": _json_array(trusted), "flags": np.asarray([rm.breakdown, rm.traj_rtol, rm.rtol], dtype=float),
-    }
-
-
-def restore(system, loads: np.ndarray, z: dict, cls=None):
-    """A reduced model of ``system`` from stored arrays, verified against the system's operators.
-
-    The attributes are those :class:`~optocell.reduced.ReducedModel` sets in ``__init__``
-    (tested), with the basis taken from the entry instead of Lanczos; the Ritz modes are
-    recomputed from it (``_modes``), so they follow the current code.
-    """
-    cls = cls or _PersistingReducedModel
-    V = np.asarray(z["V"], dtype=float)
-    n, m = V.shape
-    if n != loads.shape[0] or m == 0:
-        raise ValueError("stored reduced model does not match the system's size")
-    rm = cls.__new__(cls)
-    rm.system = system
-    rm.rtol = float(z["flags"][2])
-    rm.K = system.K
-    rm.A = system.A
-    rm.solver = _LazyStaticSolver(system)
-    rm.loads = loads
-    rm._cap = max(64, m)
-    rm._m = m
-    KV, AV = np.asarray(z["KV"], dtype=float), np.asarray(z["AV"], dtype=float)
-    if KV.shape != V.shape or AV.shape != V.shape:
-        raise ValueError("stored K V / A V do not match the basis")
-    # the stored products must be those of this system's operators: one random probe each
-    x = np.random.default_rng(12345).standard_normal(m)
-    Vx = V @ x
-    for name, M, MV in (("K", system.K, KV), ("A", system.A, AV)):
-        ref = M @ Vx
-        if not np.linalg.norm(MV @ x - ref) <= 1e-10 * max(np.linalg.norm(ref), 1e-300):
-            raise ValueError(f"stored {name} V is not this system's {name} times the basis")
-    for name, M in (("_Vbuf", V), ("_KVbuf", KV), ("_AVbuf", AV)):
-        buf = np.zeros((n, rm._cap), order="F")
-        buf[:, :m] = M
-        setattr(rm, name, buf)
-    rm._queue = [int(i) for i in z["queue"]]
-    if any(i < 0 or i >= m for i in rm._queue):
-        raise ValueError("stored Krylov queue points outside the basis")
-    rm.checked_shifts = {float(s) for s in z["shifts"]}
-    rm.trusted = {tuple(k): int(size) for k, size in _from_json_array(z["trusted"])}
-    if any(not 0 < size <= m for size in rm.trusted.values()):
-        raise ValueError("stored trusted basis sizes exceed the basis")
-    rm._sets = {}
-    rm.traj_rtol = float(z["flags"][1])
-    rm.breakdown = bool(z["flags"][0])
-    # the basis must belong to these operators: V^T A V = I
-    G = V.T @ rm._AVbuf[:, :m]
-    err = float(np.max(np.abs(G - np.eye(m))))
-    if not err <= 1e-8:
-        raise ValueError(f"stored basis is not A-orthonormal for this system (max |V^T A V - I| = {err:.1e})")
-    rm._modes()
-    return rm
+    state = {k: z[k] for k in z if k not in ("trusted", "scalars")}
+    state["trusted"] = json.loads(bytes(np.asarray(z["trusted"], dtype=np.uint8)).decode())
+    scalars = np.asarray(z["scalars"], dtype=float)
+    if scalars.shape != (len(_SCALARS),):
+        raise ValueError("stored reduced model state: malformed scalars")
+    state.update(zip(_SCALARS, scalars.tolist()))
+    state["version"], state["breakdown"] = int(state["version"]), bool(state["breakdown"])
+    return state
 
 
 class _PersistingReducedModel(_r.ReducedModel):
     """A reduced model that rewrites its disk-cache entry when a run verified or grew it."""
 
-    _cache_parts = None
+    #: the cache key parts of its entry (set by :func:`load_or_build`; None: not stored)
+    cache_parts = None
 
-    def _state(self) -> tuple:
+    def _growth(self) -> tuple:
         return self.m, len(self.trusted), len(self.checked_shifts), tuple(sorted(self.trusted.values()))
 
     def _persisting(self, method: str, *args, **kw):
-        before = self._state()
+        before = self._growth()
         out = getattr(super(), method)(*args, **kw)
-        if self._cache_parts is not None and self._state() != before:
+        if self.cache_parts is not None and self._growth() != before:
             save(self)
         return out
 
@@ -174,11 +114,11 @@ def save(rm) -> None:
     """Write ``rm``'s state to its cache entry (atomically; failures are logged, not raised)."""
     from . import cache
 
-    path = cache.entry_path("reduced", cache.make_key("reduced", rm._cache_parts))
+    path = cache.entry_path("reduced", cache.make_key("reduced", rm.cache_parts))
     if path is None:
         return
     try:
-        cache.write_entry(path, "reduced", path.stem, state_arrays(rm),
+        cache.write_entry(path, "reduced", path.stem, state_to_arrays(rm.to_state()),
                           describe=f"{rm.m} modes, trusted {sorted(rm.trusted)}")
         log.debug("cache stored reduced/%s (%d modes)", path.stem, rm.m)
         cache.evict(path.parent.parent, keep=path)
@@ -190,7 +130,7 @@ def load_or_build(system, local_pa: bool):
     """The reduced model of ``system`` from the disk cache, or a new one (stored as it grows)."""
     from . import cache
 
-    loads = _loads(system, local_pa)
+    loads = _r.load_fields(system, local_pa)
     if not _persistent(system) or cache.cache_dir() is None:
         return _r.build_reduced_model(system, local_pa)
     parts = _key_parts(system, loads)
@@ -198,9 +138,12 @@ def load_or_build(system, local_pa: bool):
     def build():
         return _PersistingReducedModel(system, loads)
 
-    rm = cache.load_or_build("reduced", parts, build, encode=state_arrays, decode=lambda z: restore(system, loads, z),
+    def restore(z):
+        return _PersistingReducedModel.from_state(system, loads, arrays_to_state(z))
+
+    rm = cache.load_or_build("reduced", parts, build, encode=lambda m: state_to_arrays(m.to_state()), decode=restore,
                              describe=f"system {system.ops.mesh.key} local_pa={local_pa}")
-    rm._cache_parts = parts
+    rm.cache_parts = parts
     return rm
 
 
