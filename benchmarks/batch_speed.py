@@ -21,7 +21,8 @@ from pathlib import Path
 
 def main(argv=None) -> int:
     from optocell.activation import DoubleSigmoid
-    from optocell.batch.cells import run_batch, write_synthetic_cells
+    from optocell.batch.cells import run_batch
+    from optocell.batch.synthetic import write_synthetic_cells
     from optocell.batch.engine import LocalEngine, default_workers
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)

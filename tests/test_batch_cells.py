@@ -12,8 +12,11 @@ import math
 
 import pytest
 
-from optocell.batch.cells import (CELL_COLUMNS, PARAMETERS, read_cells, read_cells_csv, run_batch, synthetic_cells,
-                                  write_synthetic_cells)
+from optocell.batch.celldata import read_cells
+from optocell.batch.cells import run_batch
+from optocell.batch.synthetic import synthetic_cells, write_synthetic_cells
+from optocell.batch.tables import CELL_COLUMNS, read_cells_csv
+from optocell.batch.task import PARAMETERS
 from optocell.cli import main as _main
 from optocell.errors import InputError
 from optocell.io.jsoncsv import write_csv

@@ -10,7 +10,9 @@ import math
 
 import pytest
 
-from optocell.batch.cells import PARAMETERS, STATISTICS, run_batch, write_synthetic_cells
+from optocell.batch.cells import run_batch
+from optocell.batch.synthetic import write_synthetic_cells
+from optocell.batch.task import PARAMETERS, STATISTICS
 from optocell.batch.engine import (DaskEngine, LocalEngine, SerialEngine, TaskError, check_scheduler, make_engine,
                                    run_tasks)
 from optocell.batch.sweep import SUMMARY_COLUMNS, run_sweep

@@ -15,7 +15,7 @@ from optocell import activation as act
 from optocell import modalforce as mf
 from optocell import observables as obs
 from optocell import patterns
-from optocell.linalg import single_thread_blas
+from optocell.blas import single_thread_blas
 from optocell.mesh import HalfPlane
 from optocell.params import Model
 from optocell.reduced_cache import reduced_model

@@ -254,7 +254,7 @@ def test_hazard_mesh_conforms_to_motor_region_cuts(hz, hz_mesh):
 
 def test_pa_region_embedded_in_mesh():
     from optocell.mesh import HalfPlane
-    from optocell.patterns import Circle
+    from optocell.shapes import Circle
 
     d = patterns.disc(AREA)
     m = build_mesh(d, 1.0, pa_region=Circle(5.0))

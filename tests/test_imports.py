@@ -82,7 +82,7 @@ def test_figures_are_drawn_without_pyplot(tmp_path, argv):
 
 @pytest.fixture(scope="module")
 def cells_csv(tmp_path_factory):
-    from optocell.batch.cells import write_synthetic_cells
+    from optocell.batch.synthetic import write_synthetic_cells
 
     d = tmp_path_factory.mktemp("noplots")
     write_synthetic_cells(d / "cells.csv", n_cells=2, conditions=("ctrl",), seed=1, area_um2=500.0, lp_um=2.65,

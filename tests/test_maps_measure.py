@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from optocell import InputError, tfm
-from optocell.maps.data import TractionMaps
+from optocell.tractionmaps import TractionMaps
 from optocell.maps.measure import contractility_pytfm, measure_frame, measure_maps
 
 

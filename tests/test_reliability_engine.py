@@ -137,7 +137,7 @@ def _descendants(pid: int) -> set:
 
 @pytest.fixture(scope="module")
 def cells40(tmp_path_factory):
-    from optocell.batch.cells import write_synthetic_cells
+    from optocell.batch.synthetic import write_synthetic_cells
 
     path = tmp_path_factory.mktemp("cells40") / "cells.csv"
     write_synthetic_cells(path, n_cells=40, conditions=("c",), mesh_size_um=3.0)

@@ -42,7 +42,7 @@ def files(folder: Path) -> set:
 
 @pytest.fixture(scope="module")
 def cells(tmp_path_factory):
-    from optocell.batch.cells import write_synthetic_cells
+    from optocell.batch.synthetic import write_synthetic_cells
 
     path = tmp_path_factory.mktemp("restart") / "cells.csv"
     write_synthetic_cells(path, n_cells=16, conditions=("ctrl", "drug"), mesh_size_um=3.0)

@@ -24,7 +24,7 @@ from .params import Adhesion, Cell, Model, Substrate
 
 _LAZY = {
     "disc": "patterns", "donut": "patterns", "hazard": "patterns", "from_polygons": "patterns",
-    "make_pattern": "patterns", "Pattern": "patterns", "PATTERN_NAMES": "patterns",
+    "make_pattern": "patterns", "Pattern": "shapes", "PATTERN_NAMES": "patterns",
     "square": "patterns", "rectangle": "patterns", "h": "patterns", "crossbow": "patterns",
     "y": "patterns", "l": "patterns", "triangle": "patterns",
     "from_geometry": "geometry", "pattern_geometry": "geometry",

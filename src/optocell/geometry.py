@@ -1,4 +1,4 @@
-"""Pattern geometry with shapely: build a :class:`~optocell.patterns.Pattern` from polygons
+"""Pattern geometry with shapely: build a :class:`~optocell.shapes.Pattern` from polygons
 (union of overlapping pieces, holes, validity) and turn any pattern back into polygons.
 
 This is the one place that does polygon algebra; it uses shapely (≥ 2.0) rather than
@@ -120,7 +120,7 @@ def _drop_tiny(geom, field: str, what: str):
 
 
 def _to_polygons(geom) -> tuple:
-    """Shapely (Multi)Polygon → tuple of :class:`~optocell.patterns.Polygon` with holes."""
+    """Shapely (Multi)Polygon → tuple of :class:`~optocell.shapes.Polygon` with holes."""
     shp = _shapely()
     from shapely.geometry.polygon import orient
 
@@ -216,7 +216,7 @@ def _centred(adhesive, outline):
 
 
 def polygons_to_geometry(polys: Iterable[Polygon]):
-    """Union of :class:`~optocell.patterns.Polygon` shapes as one shapely geometry."""
+    """Union of :class:`~optocell.shapes.Polygon` shapes as one shapely geometry."""
     shp = _shapely()
     return shp.unary_union([shp.Polygon(p.points, p.holes) for p in polys])
 

@@ -485,7 +485,6 @@ LAW_ALIASES = {
     "viscous-fluid": "viscous",
     "fluid": "viscous",
 }
-ALIASES = LAW_ALIASES  # former name
 
 
 def canonical_law(name) -> str:

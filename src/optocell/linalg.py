@@ -56,9 +56,6 @@ class _Cholespy:
         return x
 
 
-from .blas import single_thread_blas  # noqa: E402,F401  (re-exported; one implementation)
-
-
 def available_backends() -> list[str]:
     out = []
     try:

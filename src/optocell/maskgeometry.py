@@ -1,7 +1,7 @@
 """Mask geometry: binary masks → polygons (µm, x right, y up) and → patterns.
 
 :func:`mask_to_polygons` traces the 0.5 iso-line (scikit-image), :func:`mask_geometry` the pixel
-edges (shapely; areas exact), :func:`mask_pattern` makes a :class:`~optocell.patterns.Pattern`
+edges (shapely; areas exact), :func:`mask_pattern` makes a :class:`~optocell.shapes.Pattern`
 (:func:`optocell.geometry.from_geometry`). Coordinates: :mod:`optocell.pixelgrid`.
 """
 
@@ -170,7 +170,7 @@ def _pixel_boxes(mask: np.ndarray, grid: PixelGrid):
 
 def mask_pattern(mask: np.ndarray, pixel_size_um: float, outline_mask: np.ndarray | None = None, origin: Origin = "center",
                  *, name: str = "mask", field: str = "--pattern-image"):
-    """A :class:`~optocell.patterns.Pattern` from an adhesive mask (holes kept) and an optional
+    """A :class:`~optocell.shapes.Pattern` from an adhesive mask (holes kept) and an optional
     outline mask (default outline: the convex hull of the adhesive region).
 
     Adhesive pixels outside the outline mask are clipped off (logged): both masks are traced

@@ -46,8 +46,7 @@ import numpy as np
 
 from .errors import InputError, require_positive
 from .geometry import from_geometry
-# the plain data of a pattern (optocell.shapes), also importable from here
-from .shapes import AnnularSector, Circle, Pattern, Polygon, Segment, Shape, hazard_predicate  # noqa: F401
+from .shapes import AnnularSector, Circle, Pattern, Polygon, Segment, Shape
 
 # --------------------------------------------------------------------------------------
 # constructors

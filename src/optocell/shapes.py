@@ -4,7 +4,7 @@
 what the mesher embeds; a :class:`Pattern` holds them with the exact point predicates that
 classify mesh elements (adhesive or not, motor region), including the hazard set of Eq. 28
 (:func:`hazard_predicate`). The named patterns that are built from them live in
-:mod:`optocell.patterns` (which re-exports these names); :mod:`optocell.geometry` converts
+:mod:`optocell.patterns`; :mod:`optocell.geometry` converts
 them to and from shapely geometry.
 """
 

@@ -20,7 +20,7 @@ from .mesh import Mesh, PARegion, build_mesh
 from .motor import MotorField, motor_field, same_tensors, tensor_summary
 from .operators import Operators, load_or_assemble
 from .params import Model
-from .patterns import Pattern
+from .shapes import Pattern
 
 log = logging.getLogger(__name__)
 

@@ -164,7 +164,7 @@ def simulate(*args, **kw) -> "TimeCourse":
     >>> d["peak_strain_energy_pJ"] > d["baseline_strain_energy_pJ"]
     True
     """
-    from .linalg import single_thread_blas
+    from .blas import single_thread_blas
 
     with single_thread_blas():
         return _simulate(*args, **kw)
@@ -306,7 +306,7 @@ def energy_trace(system: System, law: str, t_grid_s, sigma_back_kPa: float, sigm
     else:
         T = ((float(sigma_back_kPa) + sa) * h)[:, None]
     n_run_in = run_in_steps(law, None, tau, dt)
-    from .linalg import single_thread_blas
+    from .blas import single_thread_blas
 
     with single_thread_blas():
         rm = reduced_model(system, local_pa=two)

@@ -15,8 +15,7 @@ back on writing. The readers' default origin puts the grid's centre at (0, 0) (p
 
 It lives in the core (a plain frozen dataclass between stages, like :mod:`optocell.shapes`) so
 that both :mod:`optocell.io.maps` (readers/writers) and :mod:`optocell.maps` (measurements,
-fits) use it without the workflow packages importing each other; ``optocell.maps.data``
-re-exports it.
+fits) use it without the workflow packages importing each other.
 """
 
 from __future__ import annotations

@@ -13,8 +13,8 @@ from __future__ import annotations
 import importlib
 
 _EXPORTS = {
-    "run_batch": "cells", "read_cells": "cells", "resolve_options": "cells", "read_conditions": "cells",
-    "synthetic_cells": "cells", "write_synthetic_cells": "cells", "BatchResult": "cells",
+    "run_batch": "cells", "BatchResult": "cells", "read_cells": "celldata", "resolve_options": "conditions",
+    "read_conditions": "conditions", "synthetic_cells": "synthetic", "write_synthetic_cells": "synthetic",
     "run_sweep": "sweep", "load_sweep_config": "sweep", "check_sweep_config": "sweep", "SweepResult": "sweep",
     "make_engine": "engine", "SerialEngine": "engine", "LocalEngine": "engine", "DaskEngine": "engine",
 }

@@ -2,8 +2,8 @@
 
 The batch, by concept: the cells (:mod:`.celldata`), their fit options
 (:mod:`.conditions`), one cell's fit (:mod:`.task`), resuming (:mod:`.resume`), the tables
-(:mod:`.tables`), synthetic data (:mod:`.synthetic`); the engines in :mod:`.engine`. The
-names of those modules are re-exported here.
+(:mod:`.tables`), synthetic data (:mod:`.synthetic`); the engines in :mod:`.engine`. Their
+names are imported from those modules (``optocell.batch`` offers the main ones).
 
 Options: those of ``optocell fit`` apply to every cell; a small TOML map can override some of
 them per condition (:mod:`optocell.batch.conditions`).
@@ -32,15 +32,13 @@ from pathlib import Path
 from typing import Callable, Optional
 
 from ..errors import InputError
-from ..specs.fitting import RESULT_VERSION, FitOptions  # noqa: F401  (re-exported)
-from .celldata import CELL, CONDITION, DEFAULT_CONDITION, ENERGY, PA, TIME, CellData, read_cells  # noqa: F401
-from .conditions import (CONDITION_KEYS, check_conditions, options_for_conditions, read_conditions,  # noqa: F401
-                         resolve_options)
+from .celldata import read_cells
+from .conditions import check_conditions, options_for_conditions
 from .resume import cell_record, load_json, plan_batch
-from .synthetic import synthetic_cells, write_synthetic_cells  # noqa: F401
-from .tables import (CELL_COLUMNS, EXTRA_COLUMNS, cell_columns, condition_columns, read_cells_csv,  # noqa: F401
-                     write_cell_outputs, write_tables)
-from .task import PARAMETERS, STATISTICS, cell_task, failed_result  # noqa: F401
+from .tables import write_cell_outputs, write_tables
+from .task import cell_task, failed_result
+
+__all__ = ["BatchResult", "run_batch"]
 
 log = logging.getLogger(__name__)
 
@@ -144,11 +142,3 @@ def run_batch(source, out, base_options: Optional[dict] = None, conditions_map: 
                 "engine": res.engine, **res.summary(), "wall_s": res.wall_s, "software": software_versions()}
     res.written.append(write_json(out / "batch.json", manifest))
     return res
-
-
-
-
-__all__ = ["FitOptions", "resolve_options", "read_conditions", "check_conditions", "options_for_conditions",
-           "CellData", "read_cells", "cell_task", "run_batch", "plan_batch", "BatchResult", "write_tables",
-           "cell_columns", "condition_columns", "read_cells_csv", "synthetic_cells", "write_synthetic_cells",
-           "PARAMETERS", "STATISTICS", "CELL_COLUMNS"]

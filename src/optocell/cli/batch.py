@@ -34,7 +34,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from . import options
-from .common import Progress, print_json, print_table  # noqa: F401  (Progress re-exported)
+from .common import Progress, print_json, print_table
 
 log = logging.getLogger(__name__)
 
@@ -72,7 +72,8 @@ def batch_files(out: Path, res) -> list:
 
 
 def run(args) -> int:
-    from ..batch.cells import read_conditions, run_batch
+    from ..batch.cells import run_batch
+    from ..batch.conditions import read_conditions
     from ..batch.engine import check_scheduler, make_engine
     from .fit import check_out
 

@@ -139,7 +139,8 @@ def _printout(spec, opts, curve, head, desc, selection, geometry) -> dict:
 def _progress(spec, opts):
     """The fit's progress bar (stderr, a terminal only; off with --json, --no-progress/--quiet):
     the system, the requested fit, then each combination of --select."""
-    from ..fit.selection import FIT_LAWS, PROFILE_NAMES
+    from ..activation import PROFILE_NAMES
+    from ..fit.photoactivation import FIT_LAWS
     from .common import Progress
 
     bar = Progress("step", enabled=not (spec.output.json or spec.output.no_progress), desc="fit")

@@ -50,7 +50,7 @@ def _role(feat: dict) -> Optional[str]:
 
 
 def parse_pattern(data, field: str = "pattern_file", name: str = "pattern_file"):
-    """A GeoJSON object (already parsed) → :class:`~optocell.patterns.Pattern`."""
+    """A GeoJSON object (already parsed) → :class:`~optocell.shapes.Pattern`."""
     from shapely.geometry import shape
 
     from ..geometry import check_geometry, from_geometry
@@ -125,7 +125,7 @@ def _check_positions(geom, field: str, where: str) -> None:
 
 
 def read_pattern_file(path, field: str = "pattern_file"):
-    """Read a GeoJSON pattern file (see module doc) → :class:`~optocell.patterns.Pattern`.
+    """Read a GeoJSON pattern file (see module doc) → :class:`~optocell.shapes.Pattern`.
 
     Errors read ``"<field>: <file name>: <problem>"``.
 

@@ -62,7 +62,7 @@ def _field_map(result, ax, title: str, label: str, cmap: str, *values, **tripcol
 def is_disc_like(pattern) -> bool:
     """Patterns with a circular cell outline centred at the origin (disc, donut, hazard):
     there u_r(r) along radii is the natural profile (Fig. 2a)."""
-    from ..patterns import Circle
+    from ..shapes import Circle
 
     o = pattern.outline
     return isinstance(o, Circle) and o.cx == 0.0 and o.cy == 0.0

@@ -16,8 +16,9 @@ core: the core never imports it.
 ('hazard', 2.97, 3.0)
 """
 
+from .check import check_values  # noqa: F401
 from .spec import (EngineSpec, FitSpec, GeometrySpec, ModelSpec, OutputSpec, ProtocolSpec, RunSpec,  # noqa: F401
-                   check_values, cli_message, preset_values)
+                   cli_message, preset_values)
 from .table import OPTIONS, Option, lookup, options_for  # noqa: F401
 
 __all__ = ["OPTIONS", "Option", "RunSpec", "GeometrySpec", "ModelSpec", "ProtocolSpec", "FitSpec", "OutputSpec",

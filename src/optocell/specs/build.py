@@ -20,7 +20,8 @@ from ..errors import InputError
 from ..mesh import HalfPlane
 from ..motor import MotorField, motor_field
 from ..params import Adhesion, Cell, Model, Substrate
-from ..patterns import Circle, Polygon, make_pattern
+from ..patterns import make_pattern
+from ..shapes import Circle, Polygon
 
 log = logging.getLogger(__name__)
 

@@ -21,7 +21,7 @@ from typing import Any, ClassVar, Mapping, Optional
 
 from ..errors import InputError
 from . import table as T
-from .check import check_values, raise_all, relabel  # noqa: F401 (their home was here)
+from .check import check_values, raise_all
 
 #: spec kinds in the order of :class:`RunSpec`
 KINDS = ("geometry", "model", "protocol", "fit", "output", "engine")
