@@ -33,6 +33,9 @@ from .errors import InputError, require_positive
 #: 1 pJ = 1000 fJ (internal energy unit nN·µm = fJ)
 FJ_PER_PJ = 1000.0
 
+#: the default cell (pattern) area [µm²]: the paper's 1000 µm² patterns (the ``--area`` default)
+DEFAULT_AREA_UM2 = 1000.0
+
 
 def _check_poisson(value: float, name: str) -> float:
     try:

@@ -46,6 +46,7 @@ import numpy as np
 
 from .errors import InputError, require_positive
 from .geometry import from_geometry
+from .params import DEFAULT_AREA_UM2
 from .shapes import AnnularSector, Circle, Pattern, Polygon, Segment, Shape
 
 # --------------------------------------------------------------------------------------
@@ -56,7 +57,7 @@ def _radius(area_um2: float) -> float:
     return math.sqrt(require_positive(area_um2, "area", "µm²") / math.pi)
 
 
-def disc(area_um2: float = 1000.0) -> Pattern:
+def disc(area_um2: float = DEFAULT_AREA_UM2) -> Pattern:
     """Disc pattern of the given area [µm²]; adhesive everywhere; default motor σ_yy (Eq. 30).
 
     Examples
@@ -71,7 +72,7 @@ def disc(area_um2: float = 1000.0) -> Pattern:
     return Pattern("disc", "disc", c, (c,), (), ("cell",), "y", (("R_um", R), ("area_um2", float(area_um2))))
 
 
-def donut(area_um2: float = 1000.0, inner_radius_um: Optional[float] = None) -> Pattern:
+def donut(area_um2: float = DEFAULT_AREA_UM2, inner_radius_um: Optional[float] = None) -> Pattern:
     """Ring-shaped adhesive pattern R_in ≤ r ≤ R on a disc cell of the given projected area.
 
     Default ``inner_radius_um = R - 5 µm`` (the 5 µm adhesive band of the hazard arcs).
@@ -92,7 +93,7 @@ def donut(area_um2: float = 1000.0, inner_radius_um: Optional[float] = None) -> 
                    (("R_um", R), ("area_um2", float(area_um2)), ("inner_radius_um", r_in)))
 
 
-def hazard(area_um2: float = 1000.0, arm_width_um: float = 5.0, outline: str = "disc") -> Pattern:
+def hazard(area_um2: float = DEFAULT_AREA_UM2, arm_width_um: float = 5.0, outline: str = "disc") -> Pattern:
     """The hazard pattern of Eq. 28 on a cell of the given projected area (see module doc).
 
     Examples
@@ -217,7 +218,7 @@ def _named(name, adhesive, outline=None, **params):
                          params=tuple((k, float(v)) for k, v in params.items()))
 
 
-def square(area_um2: float = 1000.0, size_um: Optional[float] = None) -> Pattern:
+def square(area_um2: float = DEFAULT_AREA_UM2, size_um: Optional[float] = None) -> Pattern:
     """Square [-a/2, a/2]², adhesive everywhere; ``size_um`` = side a (default √area).
 
     Examples
@@ -230,7 +231,7 @@ def square(area_um2: float = 1000.0, size_um: Optional[float] = None) -> Pattern
     return _named("square", _box(-a / 2, -a / 2, a / 2, a / 2), size_um=a)
 
 
-def rectangle(area_um2: float = 1000.0, size_um: Optional[float] = None, aspect: float = 2.0) -> Pattern:
+def rectangle(area_um2: float = DEFAULT_AREA_UM2, size_um: Optional[float] = None, aspect: float = 2.0) -> Pattern:
     """Rectangle [-a/2, a/2] × [-b/2, b/2] with a = ``size_um`` (long side, along x) and
     b = a / ``aspect`` (aspect ≥ 1, default 2), adhesive everywhere; area = a²/aspect.
 
@@ -248,7 +249,7 @@ def rectangle(area_um2: float = 1000.0, size_um: Optional[float] = None, aspect:
     return _named("rectangle", _box(-a / 2, -b / 2, a / 2, b / 2), size_um=a, aspect=k)
 
 
-def triangle(area_um2: float = 1000.0, size_um: Optional[float] = None) -> Pattern:
+def triangle(area_um2: float = DEFAULT_AREA_UM2, size_um: Optional[float] = None) -> Pattern:
     """Equilateral triangle of side a = ``size_um``, centroid at the origin, one vertex on +y,
     adhesive everywhere; area = √3 a²/4.
 
@@ -292,7 +293,7 @@ def _h_geometry(s, w):
     return [_box(-s / 2, -s / 2, -s / 2 + w, s / 2), _box(s / 2 - w, -s / 2, s / 2, s / 2), _box(-s / 2, -w / 2, s / 2, w / 2)]
 
 
-def h(area_um2: float = 1000.0, size_um: Optional[float] = None, arm_width_um: float = 5.0) -> Pattern:
+def h(area_um2: float = DEFAULT_AREA_UM2, size_um: Optional[float] = None, arm_width_um: float = 5.0) -> Pattern:
     """H: two vertical bars x ≤ -s/2 + w and x ≥ s/2 - w and the cross-bar |y| ≤ w/2 inside the
     square [-s/2, s/2]² (s = ``size_um``, default √area; w = ``arm_width_um``, default 5 µm).
     Outline: the square (= convex hull). Adhesive area 2ws + (s - 2w)w (625 µm² for s = 45,
@@ -313,7 +314,7 @@ def _l_geometry(s, w):
     return [_box(-s / 2, -s / 2, -s / 2 + w, s / 2), _box(-s / 2, -s / 2, s / 2, -s / 2 + w)]
 
 
-def l(area_um2: float = 1000.0, size_um: Optional[float] = None, arm_width_um: float = 5.0) -> Pattern:  # noqa: E743
+def l(area_um2: float = DEFAULT_AREA_UM2, size_um: Optional[float] = None, arm_width_um: float = 5.0) -> Pattern:  # noqa: E743
     """L: a vertical bar -s/2 ≤ x ≤ -s/2 + w and a horizontal bar -s/2 ≤ y ≤ -s/2 + w of
     length s = ``size_um`` (bounding box [-s/2, s/2]², corner at lower left). Outline: the
     convex hull (pentagon, area s² - (s - w)²/2). Adhesive area 2ws - w².
@@ -343,7 +344,7 @@ def _y_geometry(s, w):
     return [affinity.rotate(arm, a, origin=(0.0, 0.0)) for a in Y_ARM_ANGLES_DEG]
 
 
-def y(area_um2: float = 1000.0, size_um: Optional[float] = None, arm_width_um: float = 5.0) -> Pattern:
+def y(area_um2: float = DEFAULT_AREA_UM2, size_um: Optional[float] = None, arm_width_um: float = 5.0) -> Pattern:
     """Y: three arms of width w = ``arm_width_um`` from the origin to radius s/2 (s =
     ``size_um``, the diameter of the circle through the arm ends), along 270° (stem) and 30°,
     150° (upper arms), flat ends. Outline: the convex hull (a hexagon).
@@ -368,7 +369,7 @@ def _crossbow_geometry(s, w):
     return [arc, _box(-w / 2, -R, w / 2, R - w / 2)]
 
 
-def crossbow(area_um2: float = 1000.0, size_um: Optional[float] = None, arm_width_um: float = 5.0) -> Pattern:
+def crossbow(area_um2: float = DEFAULT_AREA_UM2, size_um: Optional[float] = None, arm_width_um: float = 5.0) -> Pattern:
     """Crossbow: the bow, a half ring R - w ≤ r ≤ R over 0° ≤ φ ≤ 180° (R = s/2, s =
     ``size_um``; the arc is a polygon with a vertex every 2°), and the arrow, a vertical bar
     |x| ≤ w/2 from y = -R up into the bow. Outline: the convex hull (half disc on top, a
@@ -399,7 +400,7 @@ NAMED = {
 PATTERN_NAMES = tuple(NAMED)
 
 
-def make_pattern(name: str, area_um2: float = 1000.0, **kw) -> Pattern:
+def make_pattern(name: str, area_um2: float = DEFAULT_AREA_UM2, **kw) -> Pattern:
     """Pattern by name (one of :data:`PATTERN_NAMES`); options a pattern does not take are ignored
     when None and refused otherwise.
 

@@ -18,10 +18,10 @@ from __future__ import annotations
 
 import math
 
-from .params import FJ_PER_PJ, Model
+from .params import DEFAULT_AREA_UM2, FJ_PER_PJ, Model
 
 
-def section9(model: Model, area_um2: float = 1000.0, total_force_nN: float = 1000.0, sigma_kPa: float | None = None) -> dict:
+def section9(model: Model, area_um2: float = DEFAULT_AREA_UM2, total_force_nN: float = 1000.0, sigma_kPa: float | None = None) -> dict:
     r0 = math.sqrt(area_um2 / math.pi)
     h = model.cell.h_c
     sigma_est = total_force_nN / (2 * math.pi * r0 * h)

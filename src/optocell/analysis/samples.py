@@ -29,11 +29,13 @@ from pathlib import Path
 
 import numpy as np
 
+from ..params import DEFAULT_AREA_UM2
+
 log = logging.getLogger(__name__)
 
 
 def displacement_field(
-    area_um2: float = 1000.0,
+    area_um2: float = DEFAULT_AREA_UM2,
     decay_length_um: float = 8.7,
     outside_decay_um: float = 5.0,
     u0_um: float = 0.5,

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from typing import Mapping, Optional
 
 from ..errors import InputError
+from ..params import DEFAULT_AREA_UM2
 
 #: bump when the per-cell result layout or the fit procedure of the batch changes
 RESULT_VERSION = 3  # 2: model options, local PA, pulses, drift, curves, --select; 3: the system's geometry
@@ -45,7 +46,7 @@ class FitOptions:
     """
 
     pattern: str = "disc"
-    area_um2: float = 1000.0
+    area_um2: float = DEFAULT_AREA_UM2
     lp_um: Optional[float] = None
     lp_stderr_um: Optional[float] = None
     lp_source: str = "given"

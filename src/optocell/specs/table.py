@@ -57,6 +57,7 @@ from typing import Any, Optional
 
 from ..errors import InputError, require_range
 from ..laws import LAW_CLASSES
+from ..params import DEFAULT_AREA_UM2
 
 
 def _law_help() -> str:
@@ -358,7 +359,7 @@ OPTIONS = [
            "micropattern name (optocell.patterns.PATTERN_NAMES: disc, donut, hazard, h, crossbow, ...)",
            SIM + FIT + COND + (DECAY,), "geometry",
            variants=(variant(DECAY, type="str", allowed=("disc", "square"), help="named cell outline (needs --area)"),)),
-    Option("area", "--area", "area_um2", "float", 1000.0, "(0, inf)",
+    Option("area", "--area", "area_um2", "float", DEFAULT_AREA_UM2, "(0, inf)",
            "projected cell area [µm²] (the outline's area; named patterns are sized by it unless --size is given)",
            SIM + FIT + COND + PAT + ("analytic", DECAY), "geometry", limits="[1e-3, 1e8]", defaults=((DECAY, None),),
            variants=(variant(DECAY, help="pattern area [µm²] (with --pattern)"),)),
