@@ -71,3 +71,153 @@ def test_workflow_folders_import_one_way():
     assert {a for a, b in arrows if b == "reproduce"} <= {"cli"}, sorted(arrows)
     # maps (issue 18): cli > batch > maps > specs > fit > io (maps may import specs, fit, io)
     assert not {(low, "maps") for low in ("specs", "fit", "io")} & arrows
+
+
+# -- public surfaces (issue 21 item 5) ----------------------------------------------------------
+#: modules whose ``__all__`` another helper adds this round (issue 21 item 3 rewrites them); an
+#: entry must go once the module defines ``__all__`` (checked below)
+ALL_PENDING = {"laws.py", "fit/photoactivation.py", "fit/selection.py", "fit/stats.py"}
+
+
+def _tree(f: str) -> ast.Module:
+    return ast.parse((PKG / f).read_text(encoding="utf-8"))
+
+
+def _dunder_all(tree: ast.Module):
+    """The names of a module's ``__all__`` (a literal list/tuple, or ``sorted(<dict>)`` of a
+    module-level dict literal), or None if it has none."""
+    consts = {}
+    for node in tree.body:
+        if isinstance(node, (ast.Assign, ast.AnnAssign)):
+            targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+            for t in targets:
+                if isinstance(t, ast.Name):
+                    consts[t.id] = node.value
+    value = consts.get("__all__")
+    if value is None:
+        return None
+    if isinstance(value, ast.Call) and getattr(value.func, "id", "") == "sorted" and isinstance(value.args[0], ast.Name):
+        value = consts[value.args[0].id]
+    if isinstance(value, ast.Dict):
+        return {k.value for k in value.keys}
+    names = set()
+    for e in value.elts:  # a literal, or *TABLE (the keys of a module-level dict)
+        names |= {k.value for k in consts[e.value.id].keys} if isinstance(e, ast.Starred) else {e.value}
+    return names
+
+
+def _public_files() -> list:
+    return sorted(p.relative_to(PKG).as_posix() for p in PKG.rglob("*.py")
+                  if not p.name.startswith("_") or p.name == "__init__.py")
+
+
+def test_every_public_module_defines_all():
+    missing = [f for f in _public_files() if f not in ALL_PENDING and _dunder_all(_tree(f)) is None]
+    assert not missing, missing
+    done = sorted(f for f in ALL_PENDING if (PKG / f).exists() and _dunder_all(_tree(f)) is not None)
+    assert not done, f"{done} define __all__ now: remove them from ALL_PENDING"
+
+
+def _module_level(tree: ast.Module):
+    """The statements run at import (nested ``if``/``try`` included, function bodies not)."""
+    todo = list(tree.body)
+    while todo:
+        node = todo.pop()
+        yield node
+        if not isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            todo += [c for c in ast.iter_child_nodes(node) if isinstance(c, ast.stmt)]
+
+
+def _imported_names(tree: ast.Module) -> set:
+    """Names a module binds at import time by importing them."""
+    return {a.asname or a.name for node in _module_level(tree) if isinstance(node, (ast.Import, ast.ImportFrom))
+            for a in node.names}
+
+
+def _defined_names(tree: ast.Module) -> set:
+    out = set()
+    for node in _module_level(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            out.add(node.name)
+        elif isinstance(node, (ast.Assign, ast.AnnAssign)):
+            for t in node.targets if isinstance(node, ast.Assign) else [node.target]:
+                out |= {n.id for n in ast.walk(t) if isinstance(n, ast.Name)}
+    return out
+
+
+def test_no_module_re_exports_a_name_it_imports():
+    """``from optocell.X import name`` must name X's own definition (the code's home), unless X
+    is a package ``__init__`` that lists ``name`` in ``__all__`` (its public façade)."""
+    files = {_module_of(f): f for f in (p.relative_to(PKG).as_posix() for p in PKG.rglob("*.py"))}
+    trees = {f: _tree(f) for f in files.values()}
+    borrowed = {f: _imported_names(t) - _defined_names(t) for f, t in trees.items()}
+    sources = [(f"src/optocell/{f}", t, f) for f, t in trees.items()]
+    root = PKG.parents[1]
+    for d in ("tests", "benchmarks", "docs"):
+        sources += [(p.relative_to(root).as_posix(), ast.parse(p.read_text(encoding="utf-8")), None)
+                    for p in sorted((root / d).rglob("*.py"))]
+    bad = []
+    for where, tree, f in sources:
+        here = _module_of(f).split(".") if f else []
+        package = (here if f and f.endswith("__init__.py") else here[:-1])
+        for node in ast.walk(tree):
+            if not isinstance(node, ast.ImportFrom):
+                continue
+            if node.level:
+                mod = ".".join(package[: len(package) - node.level + 1] + ([node.module] if node.module else []))
+            elif (node.module or "").startswith("optocell"):
+                mod = node.module.removeprefix("optocell").lstrip(".")
+            else:
+                continue
+            target = files.get(mod.strip("."))
+            if target is None:
+                continue
+            allowed = _dunder_all(trees[target]) or set() if target.endswith("__init__.py") else set()
+            bad += [f"{where}: {mod or 'optocell'}.{a.name}" for a in node.names
+                    if a.name in borrowed[target] and a.name not in allowed]
+    assert not bad, "\n".join(bad)
+
+
+def test_lazy_package_names_point_to_their_home():
+    """A package's lazy ``_EXPORTS`` / ``_LAZY`` table names the module that defines each name."""
+    bad = []
+    for init in sorted(PKG.rglob("__init__.py")):
+        tree = ast.parse(init.read_text(encoding="utf-8"))
+        table = next((n.value for n in tree.body if isinstance(n, ast.Assign) and isinstance(n.value, ast.Dict)
+                      and getattr(n.targets[0], "id", "") in ("_EXPORTS", "_LAZY")), None)
+        if table is None:
+            continue
+        for k, v in zip(table.keys, table.values):
+            if not isinstance(v, ast.Constant) or v.value is None:
+                continue  # a submodule of the package itself
+            home = init.parent / (v.value.replace(".", "/") + ".py")
+            if k.value not in _defined_names(ast.parse(home.read_text(encoding="utf-8"))):
+                bad.append(f"{init.relative_to(PKG)}: {k.value} -> {v.value}")
+    assert not bad, bad
+
+
+#: the one package whose ``__init__`` holds code: the console-script entry point ``optocell.cli:main``
+INIT_WITH_CODE = {"cli/__init__.py"}
+
+
+def test_package_inits_are_facades():
+    """One ``__init__`` style: a docstring, ``__all__`` and, optionally, the names the package
+    offers (a lazy ``_EXPORTS`` table with ``__getattr__``, or imports of its own modules'
+    names); no logic of its own."""
+    allowed_names = {"__all__", "_EXPORTS", "_LAZY", "__version__"}
+    bad = []
+    for init in sorted(PKG.rglob("__init__.py")):
+        rel = init.relative_to(PKG).as_posix()
+        if rel in INIT_WITH_CODE:
+            continue
+        tree = ast.parse(init.read_text(encoding="utf-8"))
+        if ast.get_docstring(tree) is None:
+            bad.append(f"{rel}: no docstring")
+        for node in tree.body[1:]:
+            ok = (isinstance(node, ast.ImportFrom) and (node.level or node.module == "__future__")
+                  or isinstance(node, ast.Import) and [a.name for a in node.names] == ["importlib"]
+                  or isinstance(node, ast.Assign) and {getattr(t, "id", "") for t in node.targets} <= allowed_names
+                  or isinstance(node, ast.FunctionDef) and node.name in ("__getattr__", "__dir__"))
+            if not ok:
+                bad.append(f"{rel}:{node.lineno}: {ast.unparse(node).splitlines()[0][:60]}")
+    assert not bad, bad

@@ -34,6 +34,10 @@ import numpy as np
 
 from .scipy_import import prime_scipy
 
+__all__ = ["ArrayLike", "zeta", "beta", "decay_shape", "displacement", "strain_energy_pJ", "total_force_nN",
+           "zeta_small", "beta_small", "zeta_large", "beta_large", "zeta_large_rational", "strain_energy_small_pJ",
+           "strain_energy_large_pJ", "total_force_small_nN", "total_force_large_nN", "radius_from_area", "disc_summary"]
+
 prime_scipy()  # scipy without numpy's tool modules (start-up time)
 from scipy import special  # noqa: E402
 

@@ -14,6 +14,8 @@ import logging
 import os
 import sys
 
+__all__ = ["single_thread_blas", "blas_threads"]
+
 log = logging.getLogger(__name__)
 
 _controller = None  # (scipy.linalg loaded when scanned, ThreadpoolController)

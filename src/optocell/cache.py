@@ -54,6 +54,10 @@ from typing import Callable, Iterable, Optional
 
 import numpy as np
 
+__all__ = ["FORMAT", "DEFAULT_MAX_MB", "MARKER", "CacheEntryError", "cache_dir", "max_bytes", "check_root", "evict",
+           "make_key", "checksum", "entry_path", "write_entry", "read_entry", "load_or_build", "KindInfo", "info",
+           "clear"]
+
 log = logging.getLogger(__name__)
 
 #: bump when the layout of entries changes (old entries then simply miss)

@@ -16,6 +16,9 @@ from __future__ import annotations
 
 import math
 
+__all__ = ["InputError", "require", "require_positive", "require_finite", "require_range", "describe_range",
+           "canonical_choice", "InputErrors"]
+
 
 class InputError(ValueError):
     """A user-supplied value, file or option is invalid (one-line, names the field).

@@ -27,6 +27,9 @@ import numpy as np
 from .errors import InputError
 from .shapes import AnnularSector, Circle, Pattern, Polygon
 
+__all__ = ["OUTSIDE_TOL", "MERGE_TOL", "ARC_VERTICES", "FAR_UM", "check_geometry", "from_geometry",
+           "polygons_to_geometry", "pattern_geometry", "geometry_pattern", "Geometry"]
+
 log = logging.getLogger(__name__)
 
 #: relative area by which the adhesive region may stick out of the outline (round-off)

@@ -19,6 +19,8 @@ import numpy as np
 
 from .scipy_import import prime_scipy
 
+__all__ = ["available_backends", "factorize"]
+
 prime_scipy()  # scipy without numpy's tool modules (start-up time)
 import scipy.sparse as sp  # noqa: E402
 

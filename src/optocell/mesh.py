@@ -31,6 +31,11 @@ import numpy as np
 from .errors import InputError, require_positive
 from .shapes import AnnularSector, Circle, Pattern, Polygon, Segment
 
+__all__ = ["DEFAULT_MESH_SIZE_UM", "MESHER_VERSION", "DEFAULT_GRADING", "LP_ELEMENT_FACTOR", "LP_BAND", "LP_SLOPE",
+           "HalfPlane", "PARegion", "Mesh", "build_mesh", "plan_mesh", "CURVE_FACTOR", "CURVE_LIMIT", "CURVE_MIN_H_UM",
+           "min_curve_radius", "n_vertices", "mesh_sizes", "expected_boundary_error", "warn_coarse", "estimate_mesh",
+           "write_msh", "export_npz"]
+
 log = logging.getLogger(__name__)
 
 #: default element size at boundaries [µm]: with the default grading, U_s within 1.5e-4 and u_r(r)

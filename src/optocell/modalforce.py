@@ -58,6 +58,9 @@ from functools import lru_cache
 
 import numpy as np
 
+__all__ = ["EPS", "CORE_CAPS", "THETA_FACTORS", "SAMPLE_STRIDE", "MAX_DEGREE", "MAX_MONOMIALS", "POINT_BLOCK",
+           "SERIES_COST", "MAX_COST", "exact_sum", "monomial_set", "structure", "monomials", "certified_sum"]
+
 EPS = np.finfo(float).eps
 CORE_CAPS = (0.1, 0.01)  # steps with max_j |δ_j| above the cap are summed exactly; tried in order
 THETA_FACTORS = (10.0, 0.1, 1e-3)  # monomial thresholds θ / rtol tried on the sample

@@ -41,6 +41,9 @@ import numpy as np
 from .errors import InputError
 from .shapes import Pattern
 
+__all__ = ["uniaxial", "ISOTROPIC", "HAZARD_ANGLES_DEG", "MotorField", "AIC_MIN", "aic", "check_tensor",
+           "tensor_label", "motor_field", "tensor_summary", "same_tensors", "check_motor_text"]
+
 
 def uniaxial(phi_deg: float) -> np.ndarray:
     """Eq. 29 orientation tensor n⊗n for fibres at angle φ from the x axis."""

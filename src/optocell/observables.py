@@ -10,6 +10,9 @@ import numpy as np
 
 from .params import FJ_PER_PJ
 
+__all__ = ["strain_energy_pJ", "total_force_nN", "nodal_displacement", "traction_kPa", "stress_per_element",
+           "total_force_modal_nN"]
+
 
 def strain_energy_pJ(ops, energy_coeff: float, u: np.ndarray) -> np.ndarray:
     """U_s = ½ ∫_adh (Y²/Y_s) |u|² dA [pJ] (Eq. 9); ``u`` (n,) or (n, k)."""

@@ -29,6 +29,9 @@ import numpy as np
 
 from .scipy_import import prime_scipy
 
+__all__ = ["INTORDER_MASS", "INTORDER_STIFF", "Operators", "assemble", "mesh_digest", "persistent", "load_or_assemble",
+           "assemble_reference"]
+
 prime_scipy()  # scipy without numpy's tool modules (start-up time)
 import scipy.sparse as sp  # noqa: E402
 

@@ -49,6 +49,9 @@ from .geometry import from_geometry
 from .params import DEFAULT_AREA_UM2
 from .shapes import AnnularSector, Circle, Pattern, Polygon, Segment, Shape
 
+__all__ = ["disc", "donut", "hazard", "from_polygons", "ARC_STEPS", "square", "rectangle", "triangle", "h", "l",
+           "Y_ARM_ANGLES_DEG", "y", "crossbow", "NAMED", "PATTERN_NAMES", "make_pattern"]
+
 # --------------------------------------------------------------------------------------
 # constructors
 

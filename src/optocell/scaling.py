@@ -20,6 +20,8 @@ import math
 
 from .params import DEFAULT_AREA_UM2, FJ_PER_PJ, Model
 
+__all__ = ["section9", "effective_boundary"]
+
 
 def section9(model: Model, area_um2: float = DEFAULT_AREA_UM2, total_force_nN: float = 1000.0, sigma_kPa: float | None = None) -> dict:
     r0 = math.sqrt(area_um2 / math.pi)

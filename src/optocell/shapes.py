@@ -20,6 +20,8 @@ import numpy as np
 
 from .errors import InputError
 
+__all__ = ["Circle", "Polygon", "AnnularSector", "Segment", "Shape", "Pattern", "hazard_predicate"]
+
 # --------------------------------------------------------------------------------------
 # geometric primitives (plain data, consumed by the mesher)
 

@@ -10,6 +10,8 @@ from . import observables as obs
 from .errors import require_finite
 from .system import System
 
+__all__ = ["StaticResult", "unit_displacement", "solve_static"]
+
 
 @dataclass(frozen=True, eq=False)
 class StaticResult:

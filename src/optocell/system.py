@@ -22,6 +22,8 @@ from .operators import Operators, load_or_assemble
 from .params import Model
 from .shapes import Pattern
 
+__all__ = ["System", "ContentCache", "OPERATORS", "SYSTEMS", "build_operators", "system_key", "build_system"]
+
 log = logging.getLogger(__name__)
 
 

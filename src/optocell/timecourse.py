@@ -32,6 +32,8 @@ from .reduced import ReducedModelError
 from .reduced_cache import reduced_model
 from .system import System
 
+__all__ = ["MAX_STEPS", "Protocol", "TimeCourse", "simulate", "energy_trace", "summarize"]
+
 log = logging.getLogger(__name__)
 
 MAX_STEPS = 2_000_000

@@ -28,6 +28,9 @@ import numpy as np
 
 from ..errors import InputError
 
+__all__ = ["WEIGHTINGS", "ActinResult", "nematic_order", "SIGMA_FRACTION", "MAX_FILTER_TAPS", "check_sigma",
+           "analyze_actin"]
+
 log = logging.getLogger(__name__)
 
 WEIGHTINGS = ("coherence", "none")

@@ -22,6 +22,8 @@ import numpy as np
 
 from ..errors import InputError
 
+__all__ = ["THRESHOLD_METHODS", "AdhesionResult", "parse_threshold", "compute_threshold", "analyze_adhesion"]
+
 log = logging.getLogger(__name__)
 
 THRESHOLD_METHODS = ("otsu", "li", "triangle")

@@ -42,6 +42,10 @@ import numpy as np
 
 from ..errors import InputError
 
+__all__ = ["GRID_COLUMNS", "DisplacementGrid", "grid_from_points", "read_displacement", "Outline", "disc_outline",
+           "polygon_outline", "read_polygon", "mask_outline", "pattern_outline", "DecayProfile", "decay_profile",
+           "half_max_distance", "disc_model_profile", "fit_model_lp", "DecayResult", "analyze_decay", "measures_table"]
+
 log = logging.getLogger(__name__)
 
 GRID_COLUMNS = ("x_um", "y_um", "ux_um", "uy_um")

@@ -34,6 +34,10 @@ import numpy as np
 
 from ..errors import InputError
 
+__all__ = ["ENERGY_COLUMNS", "METRICS", "EnergyTable", "read_energy_table", "table_from_records", "CellResponse",
+           "ConditionCurve", "EnergyResult", "cell_response", "normalized_curve", "anova_tukey", "analyze_energy",
+           "cells_columns", "curves_columns"]
+
 log = logging.getLogger(__name__)
 
 ENERGY_COLUMNS = ("cell_id", "condition", "time_s", "strain_energy_pJ")

@@ -26,6 +26,8 @@ import numpy as np
 
 from ..errors import InputError
 
+__all__ = ["KINDS", "DEFAULT_METRIC", "METRICS", "ManifestRow", "read_manifest", "ImageSetResult", "analyze_images"]
+
 log = logging.getLogger(__name__)
 
 KINDS = ("actin", "adhesion")

@@ -31,6 +31,9 @@ import numpy as np
 
 from ..params import DEFAULT_AREA_UM2
 
+__all__ = ["displacement_field", "energy_records", "fibre_image", "nominal_order", "stripes_image", "disc_mask",
+           "vinculin_image", "CELL_SET", "write_cell_set", "write_samples"]
+
 log = logging.getLogger(__name__)
 
 

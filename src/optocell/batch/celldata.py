@@ -21,6 +21,8 @@ from typing import Optional
 
 from ..errors import InputError
 
+__all__ = ["CELL", "CONDITION", "TIME", "ENERGY", "PA", "DEFAULT_CONDITION", "CellData", "read_cells", "safe_name"]
+
 log = logging.getLogger(__name__)
 
 CELL = "cell_id"

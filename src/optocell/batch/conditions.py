@@ -26,6 +26,9 @@ from ..specs.fitting import FitOptions, fit_options, require_lp
 from ..specs.check import check_values, relabel
 from ..specs.spec import RunSpec
 
+__all__ = ["CONDITION_KEYS", "read_conditions", "check_conditions", "base_values", "resolve_options",
+           "options_for_conditions"]
+
 log = logging.getLogger(__name__)
 
 #: keys allowed per condition in the --conditions map (their keys with units are accepted too)

@@ -15,6 +15,8 @@ import time
 from pathlib import Path
 from typing import Optional
 
+__all__ = ["load_json", "plan_batch", "cell_record"]
+
 log = logging.getLogger(__name__)
 
 

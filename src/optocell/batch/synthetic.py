@@ -6,6 +6,8 @@ from typing import Optional
 
 from .celldata import CELL, CONDITION, ENERGY, TIME
 
+__all__ = ["synthetic_cells", "write_synthetic_cells"]
+
 
 def synthetic_cells(n_cells: int = 4, conditions=("control",), seed: int = 0, pattern: str = "disc",
                     area_um2: float = 500.0, lp_um: float = 2.65, motor="y", law: str = "kelvin-voigt",

@@ -9,6 +9,9 @@ from typing import Optional
 
 from .task import PARAMETERS, STATISTICS
 
+__all__ = ["CELL_COLUMNS", "EXTRA_COLUMNS", "cell_columns", "condition_columns", "write_tables", "write_cell_outputs",
+           "read_cells_csv"]
+
 #: leading columns of cells.csv, in order
 CELL_COLUMNS = (("cell_id", "condition") + PARAMETERS + tuple(f"{p}_stderr" for p in PARAMETERS) + STATISTICS
                 + ("status", "reason"))

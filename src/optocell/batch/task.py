@@ -8,6 +8,8 @@ import time
 from ..errors import InputError
 from .celldata import PA, CellData
 
+__all__ = ["PARAMETERS", "STATISTICS", "cell_task", "GEOMETRY_COLUMNS", "finite_or_none", "failed_result"]
+
 #: fitted parameters: the keys of ``optocell fit --json``
 PARAMETERS = ("sigma_back_kPa", "sigma0_kPa", "sigma_max_kPa", "t_act_s", "t_rel_s", "tau_act_s", "tau_rel_s")
 #: fit statistics in cells.csv

@@ -18,6 +18,8 @@ import sys
 
 from ..errors import InputError
 
+__all__ = ["SUBCOMMANDS", "build_parser", "main", "QUICK_EXIT", "Terminated"]
+
 #: subcommand modules, in the order ``--help`` lists them
 SUBCOMMANDS = [
     "demo",

@@ -7,6 +7,8 @@ import numpy as np
 from . import options
 from .common import print_json, print_table
 
+__all__ = ["register", "run", "write_outputs"]
+
 
 def register(sub):
     options.add_command(sub, "analytic", run, "analytic isotropic disc: U_s, F_tot, u_r(r) and asymptotes (Section 4)")

@@ -16,6 +16,8 @@ from pathlib import Path
 from ..errors import InputError
 from .common import print_json, print_table
 
+__all__ = ["register", "run_decay", "run_energy", "run_actin", "run_adhesion", "run_images", "run_samples"]
+
 log = logging.getLogger(__name__)
 
 

@@ -36,6 +36,8 @@ from ..errors import InputError
 from . import options
 from .common import Progress, print_json, print_table
 
+__all__ = ["register", "base_options", "batch_files", "run"]
+
 log = logging.getLogger(__name__)
 
 def register(subparsers) -> None:

@@ -14,6 +14,8 @@ from ..errors import InputError
 from . import options
 from .common import print_json
 
+__all__ = ["register", "run", "KIND_HELP"]
+
 
 def register(sub):
     options.add_command(sub, "cache", run,

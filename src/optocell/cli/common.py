@@ -5,6 +5,9 @@ from __future__ import annotations
 import argparse
 import sys
 
+__all__ = ["number_type", "positive_float", "finite_float", "print_json", "print_table", "is_terminal", "Progress",
+           "ElapsedBar"]
+
 
 
 def number_type(name: str, lo: float = float("-inf"), lo_open: bool = False):

@@ -8,6 +8,8 @@ from typing import Optional
 from ..errors import InputError
 from . import options
 
+__all__ = ["register", "run_init", "validate_file", "run_validate"]
+
 
 def register(sub):
     options.add_command(sub, "init", run_init, "write an annotated TOML configuration template",

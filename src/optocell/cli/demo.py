@@ -16,6 +16,8 @@ import numpy as np
 from . import options
 from .common import print_json
 
+__all__ = ["register", "run", "static_step", "time_course_step", "fit_step"]
+
 
 def register(sub):
     options.add_command(sub, "demo", run, "run the built-in example end to end (static, time course, fit) into --out",

@@ -30,6 +30,8 @@ from . import options
 from .common import print_json, print_table
 from .figures import FigureProcess, figure_process
 
+__all__ = ["register", "check_out", "run"]
+
 log = logging.getLogger(__name__)
 
 def register(subparsers) -> None:

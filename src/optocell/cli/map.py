@@ -28,6 +28,8 @@ from ..errors import InputError
 from . import options
 from .common import print_json, print_table
 
+__all__ = ["register", "read_args_maps", "describe_maps", "run_info", "run_energy", "synthesise", "run_synth"]
+
 _SUBJECT = ("path", {"metavar": "PATH", "help": "maps: pyTFM prefix or folder, .npz, Tx.npy/Tx.tif stack, .mat or .csv"})
 _HELP = {"info": "what a map file holds (format, frames, grid, units, mask, NaN fraction)",
          "energy": "strain energy, contractility and forces per frame (energy.csv for optocell fit)",

@@ -35,6 +35,8 @@ from ..errors import InputError
 from . import options
 from .common import print_json, print_table
 
+__all__ = ["COMMAND", "register", "run"]
+
 log = logging.getLogger(__name__)
 
 _SUBJECT = ("path", {"metavar": "PATH", "help": "maps: pyTFM prefix or folder, .npz, Tx.npy/Tx.tif stack, .mat or .csv"})

@@ -14,6 +14,8 @@ from typing import Optional
 from ..specs import table as T
 from ..specs.spec import RunSpec
 
+__all__ = ["add_options", "add_command", "log_fields_as_flags", "table_command", "checked", "run_spec"]
+
 _GROUPS = {"geometry": "geometry", "model": "mechanics", "protocol": "time course", "fit": "fit",
            "output": "output", "engine": "engine", "analysis": "analysis", "command": "command",
            None: "parameter set"}

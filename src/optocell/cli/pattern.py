@@ -16,6 +16,8 @@ from pathlib import Path
 from . import options
 from .common import print_json, print_table
 
+__all__ = ["register", "describe", "run"]
+
 _IMAGE = (".png", ".tif", ".tiff")
 _GEOJSON = (".geojson", ".json")
 

@@ -24,6 +24,8 @@ import time
 from . import options
 from .common import print_json
 
+__all__ = ["register", "run"]
+
 
 def register(sub):
     options.add_command(sub, "reproduce", run,

@@ -22,6 +22,8 @@ from pathlib import Path
 from ..errors import InputError
 from . import options
 
+__all__ = ["register", "recorded_command", "with_out", "changed_inputs", "run"]
+
 log = logging.getLogger(__name__)
 
 

@@ -10,6 +10,8 @@ from . import options
 from .common import print_json, print_table
 from .figures import FigureProcess, figure_process
 
+__all__ = ["register", "build", "run", "energy_png_job", "write_outputs"]
+
 log = logging.getLogger(__name__)
 
 

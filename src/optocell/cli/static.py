@@ -7,6 +7,8 @@ from pathlib import Path
 from . import options
 from .common import print_json, print_table
 
+__all__ = ["register", "solve_from_values", "run", "write_outputs"]
+
 
 def register(sub):
     options.add_command(sub, "static", run, "static FE solve on a micropattern: U_s, F_tot, fields (Eqs. 1, 9, 27)",

@@ -32,6 +32,8 @@ from pathlib import Path
 from . import options
 from .common import Progress, print_json, print_table
 
+__all__ = ["register", "run"]
+
 
 def register(subparsers) -> None:
     options.add_command(subparsers, "sweep", run, "run a grid or list of simulation parameter sets (sweep.csv + plots)",

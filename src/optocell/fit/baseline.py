@@ -33,6 +33,9 @@ import numpy as np
 from ..errors import InputError, require_positive
 from . import stats
 
+__all__ = ["DISTANCE", "DISPLACEMENT", "DecayFit", "decay_model", "read_decay_profile", "fit_lp_from_decay",
+           "resolve_lp", "BaselineFit", "fit_sigma_back", "fit_baseline"]
+
 log = logging.getLogger(__name__)
 
 DISTANCE = "distance_um"

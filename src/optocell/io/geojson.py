@@ -31,6 +31,9 @@ from typing import Optional
 
 from ..errors import InputError
 
+__all__ = ["ROLES", "check_readable_file", "parse_pattern", "read_pattern_file", "pattern_to_geojson",
+           "write_pattern_file"]
+
 log = logging.getLogger(__name__)
 ROLES = ("adhesive", "outline")
 _UNITS = ("um", "µm", "μm", "micrometer", "micrometre", "micron", "microns")

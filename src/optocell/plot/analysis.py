@@ -11,6 +11,9 @@ import numpy as np
 
 from .common import axes_or_new
 
+__all__ = ["plot_decay", "plot_groups", "plot_image_set", "plot_energy_increase", "plot_normalized_curves",
+           "plot_actin_overlay", "plot_adhesion"]
+
 
 def _axes(ax, figsize=(5.0, 3.8)):
     return axes_or_new(ax, figsize=figsize, layout="tight")

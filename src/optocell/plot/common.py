@@ -11,6 +11,9 @@ from __future__ import annotations
 
 import io
 
+__all__ = ["new_figure", "axes_or_new", "figure_of", "TIME_AXES", "time_axis", "MIN_FONT_PT", "texts_outside",
+           "keep_text_inside", "DPI", "png_bytes", "save"]
+
 
 def new_figure(nrows: int = 1, ncols: int = 1, figsize=(6.0, 4.0), squeeze: bool = True, **subplot_kw):
     """``(fig, axes)`` like ``pyplot.subplots`` on a bare Agg-backed Figure.

@@ -9,6 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
+__all__ = ["plot_data", "plot_fit", "plot_residuals", "plot_stress", "plot_fit_summary", "plot_cell_panel",
+           "plot_selection_stress", "plot_selection_energy", "plot_selection"]
+
 _LAW_COLORS = {"elastic": "tab:blue", "kelvin-voigt": "tab:red", "maxwell": "tab:green"}
 _PROFILE_ORDER = ("rectangular", "exponential", "double-sigmoid")
 

@@ -6,6 +6,8 @@ import numpy as np
 
 from .common import axes_or_new, new_figure
 
+__all__ = ["ADHESIVE_COLOR", "OUTLINE_COLOR", "pattern_axes", "mesh_axes", "pattern_figure"]
+
 ADHESIVE_COLOR = "#3b7dd8"
 OUTLINE_COLOR = "k"
 

@@ -6,6 +6,9 @@ import numpy as np
 
 from .common import axes_or_new, new_figure
 
+__all__ = ["displacement_map", "stress_map", "traction_map", "is_disc_like", "ray_samples", "radial_profile",
+           "static_figure", "analytic_curves"]
+
 
 def _tri(mesh):
     import matplotlib.tri as mtri

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from .common import new_figure
 
+__all__ = ["energy_figure"]
+
 
 def energy_figure(tc, path=None, axes=None, time_axis: str = "pa", context: str = "", pa_time_s: float = 0.0):
     """energy.png: U_s(t) on top, σ_act(t) below. ``time_axis``: ``pa`` (seconds after the PA

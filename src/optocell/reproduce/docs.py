@@ -9,7 +9,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from . import run
+from .sections import run
 from .report import docs_markdown
 
 __all__ = ["DOCS_PATH", "main"]

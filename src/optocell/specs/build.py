@@ -23,6 +23,9 @@ from ..params import Adhesion, Cell, Model, Substrate
 from ..patterns import make_pattern
 from ..shapes import Circle, Polygon
 
+__all__ = ["build_model", "build_pattern", "build_motor", "build_pa_motor", "parse_onsets", "build_profile",
+           "build_pa_region", "build_simulation"]
+
 log = logging.getLogger(__name__)
 
 

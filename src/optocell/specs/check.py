@@ -12,6 +12,8 @@ from typing import Mapping
 from ..errors import InputError, InputErrors
 from . import table as T
 
+__all__ = ["check_values", "suggest", "relabel", "raise_all"]
+
 
 def check_values(values: Mapping, command: str, where: str = "", noun: str = "option",
                  exclude: tuple = ()) -> dict:

@@ -15,6 +15,9 @@ from ..errors import InputError
 from . import table as T
 from .check import check_values
 
+__all__ = ["RUN_TABLES", "CLI_ONLY", "read_toml", "config_table", "check_config", "read_config", "file_kind",
+           "template"]
+
 RUN_TABLES = ("static", "simulate")
 CLI_ONLY = T.CLI_ONLY
 

@@ -23,6 +23,10 @@ from typing import Mapping, Optional
 from ..errors import InputError
 from ..params import DEFAULT_AREA_UM2
 
+__all__ = ["RESULT_VERSION", "SYSTEM_NAMES", "READ_NAMES", "START_KEYS", "FitOptions", "PATTERN_OPTIONS",
+           "pattern_options", "series_lp_um", "fit_options", "fit_settings", "fit_system_values", "fit_pattern",
+           "check_fit_pattern", "fit_trace", "require_lp", "fit_options_from"]
+
 #: bump when the per-cell result layout or the fit procedure of the batch changes
 RESULT_VERSION = 3  # 2: model options, local PA, pulses, drift, curves, --select; 3: the system's geometry
 

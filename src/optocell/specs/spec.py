@@ -23,6 +23,9 @@ from ..errors import InputError
 from . import table as T
 from .check import check_values, raise_all
 
+__all__ = ["KINDS", "Spec", "GeometrySpec", "ModelSpec", "ProtocolSpec", "FitSpec", "OutputSpec", "EngineSpec",
+           "SPEC_CLASSES", "RunSpec", "preset_values", "given_values", "cli_message", "cli_fields"]
+
 #: spec kinds in the order of :class:`RunSpec`
 KINDS = ("geometry", "model", "protocol", "fit", "output", "engine")
 

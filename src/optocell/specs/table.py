@@ -59,6 +59,11 @@ from ..errors import InputError, require_range
 from ..laws import LAW_CLASSES
 from ..params import DEFAULT_AREA_UM2
 
+__all__ = ["TYPES", "MOTOR_NAMES", "MOTOR_PREFIXES", "Option", "variant", "parse_range", "motor_value", "xy_value",
+           "SIM", "TC", "FIT", "COND", "PAT", "FIT_UNSET", "ANALYZE", "REPRO", "REPRO_SECTIONS", "MAP_READ",
+           "CACHE_KINDS", "OPTIONS", "MAP_FIT", "CLI_ONLY", "BY_NAME", "BY_KEY", "LIBRARY_NAMES", "options_for",
+           "lookup", "defaults"]
+
 
 def _law_help() -> str:
     """--model's help, from the law objects (a new law in laws.py shows up here by itself)."""

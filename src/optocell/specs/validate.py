@@ -8,6 +8,8 @@ from pathlib import Path
 from ..errors import InputError, InputErrors
 from .config import check_config, config_table
 
+__all__ = ["validate_run_config"]
+
 
 def validate_run_config(data: dict, path, command: str) -> int:
     """The checks of ``optocell static|simulate CONFIG`` without meshing → number of keys set."""
