@@ -129,9 +129,9 @@ def _module_level(tree: ast.Module):
 
 
 def _imported_names(tree: ast.Module) -> set:
-    """Names a module binds at import time by importing them."""
-    return {a.asname or a.name for node in _module_level(tree) if isinstance(node, (ast.Import, ast.ImportFrom))
-            for a in node.names}
+    """Names of optocell code a module binds at import time by importing them."""
+    return {a.asname or a.name for node in _module_level(tree) if isinstance(node, ast.ImportFrom)
+            and (node.level or (node.module or "").startswith("optocell")) for a in node.names}
 
 
 def _defined_names(tree: ast.Module) -> set:
@@ -169,13 +169,24 @@ def test_no_module_re_exports_a_name_it_imports():
                 mod = node.module.removeprefix("optocell").lstrip(".")
             else:
                 continue
-            target = files.get(mod.strip("."))
-            if target is None:
-                continue
-            allowed = _dunder_all(trees[target]) or set() if target.endswith("__init__.py") else set()
-            bad += [f"{where}: {mod or 'optocell'}.{a.name}" for a in node.names
-                    if a.name in borrowed[target] and a.name not in allowed]
-    assert not bad, "\n".join(bad)
+            target = files.get(mod.strip(".") or "__init__")
+            if target is not None:
+                bad += [f"{where}: {mod or 'optocell'}.{a.name}" for a in node.names
+                        if a.name in borrowed[target] and a.name not in _facade(trees, target)]
+            # ``from optocell import patterns`` then ``patterns.Circle``: the same, as an attribute
+            for a in node.names:
+                sub = files.get(f"{mod.strip('.')}.{a.name}".strip("."))
+                if sub is not None:
+                    bad += [f"{where}: {a.name}.{n.attr}" for n in ast.walk(tree)
+                            if isinstance(n, ast.Attribute) and isinstance(n.value, ast.Name)
+                            and n.value.id == (a.asname or a.name) and n.attr in borrowed[sub]
+                            and n.attr not in _facade(trees, sub)]
+    assert not bad, "\n".join(sorted(set(bad)))
+
+
+def _facade(trees: dict, target: str) -> set:
+    """The names a package ``__init__`` offers (its ``__all__``); none for a plain module."""
+    return (_dunder_all(trees[target]) or set()) if target.endswith("__init__.py") else set()
 
 
 def test_lazy_package_names_point_to_their_home():

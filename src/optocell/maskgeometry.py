@@ -54,17 +54,31 @@ def mask_to_polygons(
     Components (and holes) with an area below ``min_area_um2`` (default: 10 pixel areas)
     are dropped as specks.
     """
-    measure = skimage_module("measure")
     mask = check_mask(mask, field="mask")
     grid = PixelGrid(mask.shape, pixel_size_um, origin)
     p = grid.pixel_size_um
     if tolerance_px < 0:
         raise InputError(f"tolerance_px: must be >= 0, got {tolerance_px!r}")
     min_area = 10.0 * p * p if min_area_um2 is None else float(min_area_um2)
+    outers, holes = _traced_rings(mask, grid, tolerance_px, min_area)
+    if not outers:
+        raise InputError(f"mask: no component larger than {min_area:g} µm² (min_area_um2)")
+    outers.sort(key=lambda q: -abs(polygon_area(q)))
+    log.info("mask_to_polygons: %d outer polygon(s), %d hole(s)", len(outers), len(holes))
+    if not with_holes:
+        if holes:
+            log.warning("mask has %d hole(s); they are ignored (use with_holes=True to get them)", len(holes))
+        return outers
+    return _assign_holes(outers, holes)
+
+
+def _traced_rings(mask: np.ndarray, grid: PixelGrid, tolerance_px: float, min_area: float) -> tuple:
+    """(outer rings CCW, hole rings CW) in µm: the 0.5 iso-line of the mask padded by one empty
+    pixel (``find_contours``), simplified at ``tolerance_px``, specks below ``min_area`` dropped."""
+    measure = skimage_module("measure")
     padded = np.pad(mask.astype(np.float64), 1)
-    contours = measure.find_contours(padded, 0.5)
     outers, holes = [], []
-    for c in contours:
+    for c in measure.find_contours(padded, 0.5):
         if tolerance_px > 0:
             c = measure.approximate_polygon(c, tolerance=tolerance_px)
         if len(c) >= 2 and np.allclose(c[0], c[-1]):
@@ -78,18 +92,12 @@ def mask_to_polygons(
             continue
         # find_contours (positive_orientation='low') traces outer boundaries clockwise in
         # (x, y-up) and holes counter-clockwise; flip both so outers are CCW, holes CW.
-        if a < 0:
-            outers.append(xy[::-1].copy())
-        else:
-            holes.append(xy[::-1].copy())
-    if not outers:
-        raise InputError(f"mask: no component larger than {min_area:g} µm² (min_area_um2)")
-    outers.sort(key=lambda q: -abs(polygon_area(q)))
-    log.info("mask_to_polygons: %d outer polygon(s), %d hole(s)", len(outers), len(holes))
-    if not with_holes:
-        if holes:
-            log.warning("mask has %d hole(s); they are ignored (use with_holes=True to get them)", len(holes))
-        return outers
+        (outers if a < 0 else holes).append(xy[::-1].copy())
+    return outers, holes
+
+
+def _assign_holes(outers: list, holes: list) -> list:
+    """``[(outer, [holes inside it])]``: each hole goes to the smallest outer ring holding it."""
     from matplotlib.path import Path as MplPath
 
     result = [(o, []) for o in outers]
