@@ -114,6 +114,10 @@ def _public_files() -> list:
 def test_every_public_module_defines_all():
     missing = [f for f in _public_files() if f not in ALL_PENDING and _dunder_all(_tree(f)) is None]
     assert not missing, missing
+    # a module's __all__ names its own definitions (only a package __init__ offers others')
+    foreign = {f: sorted(names - _defined_names(_tree(f))) for f in _public_files() if not f.endswith("__init__.py")
+               and (names := _dunder_all(_tree(f)) or set()) - _defined_names(_tree(f))}
+    assert not foreign, foreign
     done = sorted(f for f in ALL_PENDING if (PKG / f).exists() and _dunder_all(_tree(f)) is not None)
     assert not done, f"{done} define __all__ now: remove them from ALL_PENDING"
 

@@ -17,6 +17,8 @@ from pathlib import Path
 
 from .errors import InputError
 
+__all__ = ["check_readable", "read_bytes"]
+
 
 def check_readable(path, field: str, what: str = "file", folder: bool = False) -> Path:
     """Refuse ``path`` unless it is a readable regular file (``folder``: a readable folder)."""
@@ -52,6 +54,3 @@ def read_bytes(path, field: str, what: str = "file") -> bytes:
         return p.read_bytes()
     except OSError as exc:
         raise InputError(f"{field}: cannot read {p} ({exc.strerror or exc})") from None
-
-
-__all__ = ["check_readable", "read_bytes"]

@@ -30,6 +30,8 @@ from typing import Optional
 
 from .errors import InputError, require_positive
 
+__all__ = ["Substrate", "Adhesion", "Cell", "Model", "tension", "FJ_PER_PJ", "DEFAULT_AREA_UM2"]
+
 #: 1 pJ = 1000 fJ (internal energy unit nN·µm = fJ)
 FJ_PER_PJ = 1000.0
 
@@ -245,6 +247,3 @@ class Model:
 def tension(stress_kPa: float, cell: Cell) -> float:
     """2D tension [nN/µm] from a 3D stress [kPa]: σ_2D = σ_3D × h_c."""
     return float(stress_kPa) * cell.h_c
-
-
-__all__ = ["Substrate", "Adhesion", "Cell", "Model", "tension", "FJ_PER_PJ", "InputError", "asdict"]

@@ -19,6 +19,11 @@ from typing import Iterator
 
 from .errors import InputError
 
+__all__ = ["allow_large", "memory_limit_bytes", "check_memory", "check_mesh_memory", "check_image_file", "image_shape",
+           "check_time_steps", "SECONDS_PER_DOF_STEP", "MAX_ESTIMATED_S", "check_mesh_time", "long_task", "set_progress", "mesh_seconds",
+           "SECONDS_PER_DOF_STATIC", "SECONDS_PER_VERTEX2",
+           "BYTES_PER_DOF", "BYTES_PER_PIXEL"]
+
 log = logging.getLogger(__name__)
 
 #: measured peak memory per P2 DOF of build_system + a static solve + a time course
@@ -199,9 +204,3 @@ def check_image_file(path, field: str) -> None:
         n *= int(k)
     check_memory(n * BYTES_PER_PIXEL, field, f"the image {os.fspath(path)!r} ({' × '.join(map(str, shape))} pixels)",
                  "crop or downsample it")
-
-
-__all__ = ["allow_large", "memory_limit_bytes", "check_memory", "check_mesh_memory", "check_image_file", "image_shape",
-           "check_time_steps", "SECONDS_PER_DOF_STEP", "MAX_ESTIMATED_S", "check_mesh_time", "long_task", "set_progress", "mesh_seconds",
-           "SECONDS_PER_DOF_STATIC", "SECONDS_PER_VERTEX2",
-           "BYTES_PER_DOF", "BYTES_PER_PIXEL"]

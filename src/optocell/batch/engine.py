@@ -42,6 +42,9 @@ from typing import Callable, Iterator, Optional
 
 from ..errors import InputError
 
+__all__ = ["Engine", "SerialEngine", "LocalEngine", "DaskEngine", "TaskError", "make_engine", "run_tasks",
+           "init_worker", "call_task", "default_workers", "check_scheduler", "check_workers", "DASK_HINT"]
+
 log = logging.getLogger(__name__)
 
 #: environment variables that limit the BLAS / OpenMP thread pools of a worker to one thread
@@ -445,7 +448,3 @@ def run_tasks(func: Callable[[dict], dict], tasks: list, engine: Engine,
         if on_result is not None:
             on_result(i, res)
     return out
-
-
-__all__ = ["Engine", "SerialEngine", "LocalEngine", "DaskEngine", "TaskError", "make_engine", "run_tasks",
-           "init_worker", "call_task", "blas_threads", "default_workers", "check_scheduler", "check_workers", "DASK_HINT"]

@@ -43,6 +43,8 @@ import numpy as np
 from ..errors import InputError
 from .table import RawTable, parse_number
 
+__all__ = ["ReadOptions", "Columns", "resolve_columns", "split_name", "role_of", "TIME_UNITS", "ENERGY_UNITS"]
+
 log = logging.getLogger(__name__)
 
 #: time units → seconds (exact ratios, so that conversions round once)
@@ -352,6 +354,3 @@ def _numbers(raw: Sequence[str], decimal_comma: bool, factor: Fraction = Fractio
             except (ValueError, ZeroDivisionError):
                 out[i] = v * float(factor)
     return out, first_bad
-
-
-__all__ = ["ReadOptions", "Columns", "resolve_columns", "split_name", "role_of", "TIME_UNITS", "ENERGY_UNITS"]

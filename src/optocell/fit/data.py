@@ -41,6 +41,8 @@ import numpy as np
 
 from ..errors import InputError
 
+__all__ = ["EnergyCurve", "read_curve", "curve_from_arrays", "write_curve_csv", "MIN_PRE", "MIN_POST"]
+
 log = logging.getLogger(__name__)
 
 TIME = "time_s"
@@ -442,6 +444,3 @@ def write_curve_csv(path, curve: EnergyCurve) -> Path:
     if curve.n is not None:
         cols[N] = curve.n
     return write_csv(path, cols)
-
-
-__all__ = ["EnergyCurve", "read_curve", "curve_from_arrays", "write_curve_csv", "MIN_PRE", "MIN_POST"]

@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+__all__ = ["ResidualDiagnostics", "residual_diagnostics", "advice", "ALPHA", "EXACT_RELATIVE"]
+
 #: significance level below which the misfit is reported as systematic
 ALPHA = 0.01
 
@@ -128,6 +130,3 @@ def residual_diagnostics(residuals, alpha: float = ALPHA, data=None, raw_residua
     return ResidualDiagnostics(n_points=n_all, n_positive=npos, n_negative=nneg, runs=runs, expected_runs=mu,
                                runs_z=z, runs_p=float(p_runs), lag1_autocorrelation=rho, lag1_p=float(p_rho),
                                durbin_watson=dw, alpha=float(alpha), systematic=systematic, tried=tuple(tried))
-
-
-__all__ = ["ResidualDiagnostics", "residual_diagnostics", "advice", "ALPHA", "EXACT_RELATIVE"]

@@ -14,6 +14,8 @@ from typing import Optional
 
 import numpy as np
 
+__all__ = ["headline", "fit_columns", "fit_document", "fit_figures", "figure_context", "write_fit_outputs"]
+
 
 def headline(fit, selection=None) -> tuple:
     """``(fit shown as the result, description)``: the AIC winner when there is a selection."""
@@ -107,6 +109,3 @@ def write_fit_outputs(out, doc: dict, cols: dict, pngs: dict, selection=None) ->
             tmp.write_bytes(data)
         written.append(out / name)
     return written
-
-
-__all__ = ["headline", "fit_columns", "fit_document", "fit_figures", "figure_context", "write_fit_outputs"]

@@ -38,6 +38,8 @@ from typing import Optional, Sequence
 
 from ..errors import InputError
 
+__all__ = ["RawTable", "read_raw_table", "parse_number", "is_number", "decode", "DELIMITER_NAMES", "MISSING"]
+
 log = logging.getLogger(__name__)
 
 #: delimiters tried, in order (``None`` = runs of whitespace)
@@ -259,6 +261,3 @@ def _check_names(header: Sequence[str], name: str) -> None:
             raise InputError(f"{name}: column name {h!r} appears twice (columns {seen[h] + 1} and {j + 1}); "
                              "rename one of them")
         seen[h] = j
-
-
-__all__ = ["RawTable", "read_raw_table", "parse_number", "is_number", "decode", "DELIMITER_NAMES", "MISSING"]

@@ -25,6 +25,8 @@ import numpy as np
 
 from ..atomicfile import atomic_path
 
+__all__ = ["FieldOperator", "field_operator", "write_static", "write_time_series"]
+
 
 def _cells(mesh):
     return [("triangle", mesh.triangles)]
@@ -191,6 +193,3 @@ def write_time_series(path, system, snapshots, law_maxwell: bool = False, progre
                     if progress is not None:
                         progress(lo + i + 1, n)
     return path
-
-
-__all__ = ["FieldOperator", "field_operator", "write_static", "write_time_series"]

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import platform
 
+__all__ = ["PACKAGES", "GEOMETRY_FILES", "command_line", "file_sha256", "geometry_record", "run_record", "set_command_line",
+           "software_versions"]
+
 #: distributions whose versions a result records (None when not installed)
 PACKAGES = ("numpy", "scipy", "scikit-fem", "gmsh", "meshio", "matplotlib")
 _KEYS = {"scikit-fem": "skfem"}
@@ -101,7 +104,3 @@ def geometry_record(system, values: dict) -> dict:
     rec.update({"motor": values.get("motor"), "motor_used": d["motor"], "pa_motor_option": values.get("pa_motor"),
                 "pa_motor": d["pa_motor"], "mesh_size_um": d["mesh_size_um"]})
     return rec
-
-
-__all__ = ["PACKAGES", "GEOMETRY_FILES", "command_line", "file_sha256", "geometry_record", "run_record", "set_command_line",
-           "software_versions"]

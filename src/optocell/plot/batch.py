@@ -11,6 +11,10 @@ import math
 
 import numpy as np
 
+__all__ = ["plot_parameter", "plot_parameter_distributions", "plot_sweep_vs", "plot_sweep_fig1",
+           "plot_sweep_overview", "plot_contact_sheet", "contact_sheet_pages", "key_label",
+           "CELLS_PER_PAGE"]
+
 
 #: batch parameters and their axis labels
 PARAM_LABELS = {
@@ -206,11 +210,6 @@ def plot_sweep_overview(rows, swept=(), axes=None):
         plot_sweep_vs(rows, k, ("baseline_total_force_nN", "peak_total_force_nN"), ax=axes[1, j], group=group,
                       ylabel="total force $F_{tot}$ [nN]")
     return axes
-
-
-__all__ = ["plot_parameter", "plot_parameter_distributions", "plot_sweep_vs", "plot_sweep_fig1",
-           "plot_sweep_overview", "plot_contact_sheet", "contact_sheet_pages", "key_label",
-           "CELLS_PER_PAGE"]
 
 
 # --------------------------------------------------------------------------- contact sheet

@@ -13,6 +13,8 @@ from typing import Callable, NamedTuple
 
 from ..errors import InputError
 
+__all__ = ["RULES", "Rule", "check_conflicts", "check_resolved", "given", "implausible", "unused_options"]
+
 #: the PA profile parameters (ignored without a profile)
 _PROFILE_PARAMS = ("sigma0", "t_act", "t_rel", "tau_act", "tau_rel", "pulse_onsets")
 
@@ -161,6 +163,3 @@ def check_resolved(run) -> None:
     bad = unused_options(run)
     if bad:
         raise InputError(f"{bad[0][0]}: {bad[0][1]}")
-
-
-__all__ = ["RULES", "Rule", "check_conflicts", "check_resolved", "given", "implausible", "unused_options"]
