@@ -11,11 +11,11 @@ be done from the shell with ``optocell analyze samples --out DIR`` and
 import argparse
 from pathlib import Path
 
-from optocell import imaging as im
+from optocell import imagefiles
 from optocell.analysis import actin, adhesion, decay, energy
 from optocell.analysis.samples import write_samples
-from optocell.io.atomic import write_csv
-from optocell.plot import analysis as plots
+from optocell.io.jsoncsv import write_csv
+from optocell.plot import analysis as plots, save
 
 
 def main(argv=None):
@@ -29,7 +29,7 @@ def main(argv=None):
     grid = decay.read_displacement(s / "displacement.csv")
     res = decay.analyze_decay(grid, decay.disc_outline(1000.0))
     write_csv(out / "decay_measures.csv", decay.measures_table([res], ["1000 um2 disc"]))
-    plots.save(plots.plot_decay(res), out / "decay.png")
+    save(plots.plot_decay(res), out / "decay.png")
     t = truth["displacement"]
     print(f"decay: λ = {res.decay_length_um:.3f} µm (made with {t['decay_length_um']}), half max = {res.half_max_um:.3f} µm "
           f"(λ ln2 = {t['half_max_um']:.3f}), disc-model l_p = {res.model_lp_um:.3f} µm")
@@ -38,24 +38,24 @@ def main(argv=None):
 
     # (f-g) strain energy per cell, ANOVA, Tukey
     en = energy.analyze_energy(energy.read_energy_table(s / "cells.csv"), pa_time_s=0.0)
-    plots.save(plots.plot_energy_increase(en), out / "energy_increase.png")
-    plots.save(plots.plot_normalized_curves(en), out / "energy_curves.png")
+    save(plots.plot_energy_increase(en), out / "energy_increase.png")
+    save(plots.plot_normalized_curves(en), out / "energy_curves.png")
     print(f"energy: ANOVA F = {en.anova['F']:.3g}, p = {en.anova['p']:.2g}; "
           + ", ".join(f"{p['a']}-{p['b']} p={p['p']:.2g}" for p in en.tukey))
     assert en.anova["p"] < 0.05, en.anova  # the samples are made with different increases per condition
 
     # (e) actin order
-    img = im.read_image(s / "actin.tif")
-    ac = actin.analyze_actin(img, im.read_mask(s / "actin_mask.png"), sigma_px=2.0)
-    plots.save(plots.plot_actin_overlay(img, ac), out / "actin_overlay.png")
+    img = imagefiles.read_image(s / "actin.tif")
+    ac = actin.analyze_actin(img, imagefiles.read_mask(s / "actin_mask.png"), sigma_px=2.0)
+    save(plots.plot_actin_overlay(img, ac), out / "actin_overlay.png")
     t = truth["actin"]
     print(f"actin: order {ac.order_parameter:.3f} (nominal {t['nominal_order']:.3f}), angle {ac.mean_angle_deg:.1f}° (made at {t['angle_deg']}°)")
     assert abs(ac.mean_angle_deg - t["angle_deg"]) < 2.0 and abs(ac.order_parameter - t["nominal_order"]) < 0.1
 
     # (d) adhesion area
-    vin, cell = im.read_image(s / "vinculin.tif"), im.read_mask(s / "cell_mask.png")
+    vin, cell = imagefiles.read_image(s / "vinculin.tif"), imagefiles.read_mask(s / "cell_mask.png")
     ad = adhesion.analyze_adhesion(vin, cell, pixel_size_um=0.2, threshold="otsu")
-    plots.save(plots.plot_adhesion(vin, cell, ad), out / "adhesion.png")
+    save(plots.plot_adhesion(vin, cell, ad), out / "adhesion.png")
     print(f"adhesion: area {ad.area_um2:.2f} µm² (true {truth['adhesion']['area_um2']:.2f}), integrated signal {ad.integrated_signal:.4g}")
     assert abs(ad.area_um2 / truth["adhesion"]["area_um2"] - 1) < 0.1, ad.area_um2
     print(f"wrote everything to {out}")

@@ -3,7 +3,7 @@
     python examples/analysis_image_model.py [--out DIR] [--mesh-size UM]
 
 Uses synthetic images (a 1000 µm² disc mask at 0.5 µm/px and stripes at 30°) so it runs
-anywhere; replace them with ``optocell.imaging.read_mask(...)`` / ``read_image(...)``.
+anywhere; replace them with ``optocell.imagefiles.read_mask(...)`` / ``read_image(...)``.
 Checks: the mask polygon has the disc's area, the orientation field finds the 30° of the
 stripes, and the image-driven motor stores the energy of the uniaxial 30° motor within 2 %.
 Writes ``energies.json`` into DIR.
@@ -13,9 +13,8 @@ import argparse
 import math
 from pathlib import Path
 
-from optocell import imaging as im
-from optocell import patterns
-from optocell.io.atomic import write_json
+from optocell import maskgeometry, orientation, patterns, pixelgrid
+from optocell.io.jsoncsv import write_json
 from optocell.analysis.samples import stripes_image
 from optocell.motor import MotorField
 from optocell.params import Model
@@ -30,16 +29,16 @@ def main(argv=None):
     ap.add_argument("--out", type=Path, default=Path("image_model_example"), metavar="DIR", help="output folder (default image_model_example)")
     ap.add_argument("--mesh-size", type=float, default=None, metavar="UM", help="FE mesh size [µm] (default 0.7)")
     a = ap.parse_args(argv)
-    grid = im.PixelGrid((161, 161), PIXEL_UM)  # image centre at (0, 0), y up
+    grid = pixelgrid.PixelGrid((161, 161), PIXEL_UM)  # image centre at (0, 0), y up
     X, Y = grid.pixel_centres()
     mask = X**2 + Y**2 <= 1000.0 / math.pi
-    polys = im.mask_to_polygons(mask, PIXEL_UM)  # [(N, 2) µm], largest first
-    print(f"mask → {len(polys)} polygon(s), area {im.polygon_area(polys[0]):.1f} µm², {len(polys[0])} vertices")
-    assert abs(im.polygon_area(polys[0]) / 1000.0 - 1) < 0.02
+    polys = maskgeometry.mask_to_polygons(mask, PIXEL_UM)  # [(N, 2) µm], largest first
+    print(f"mask → {len(polys)} polygon(s), area {maskgeometry.polygon_area(polys[0]):.1f} µm², {len(polys[0])} vertices")
+    assert abs(maskgeometry.polygon_area(polys[0]) / 1000.0 - 1) < 0.02
     pattern = patterns.from_polygons(polys, outline=polys[0], name="image disc")
 
     actin = stripes_image(mask.shape, 30.0, 12.0)  # fibres at 30° from +x
-    field = im.orientation_field(actin, PIXEL_UM, sigma_px=2, mask=mask)
+    field = orientation.orientation_field(actin, PIXEL_UM, sigma_px=2, mask=mask)
     print(f"orientation field: mean fibre angle {field.mean_angle_deg:.1f}°")
     assert abs(field.mean_angle_deg - 30.0) < 1.0, field.mean_angle_deg
     motor = MotorField("actin image", tensor_func=field)  # S n⊗n at the quadrature points

@@ -17,7 +17,8 @@ import argparse
 import statistics
 from pathlib import Path
 
-from optocell.batch.cells import run_batch, write_synthetic_cells
+from optocell.batch.cells import run_batch
+from optocell.batch.synthetic import write_synthetic_cells
 from optocell.batch.engine import make_engine
 
 

@@ -20,7 +20,7 @@ import numpy as np
 from optocell import analytic
 from optocell.errors import InputError
 from optocell.fit.baseline import fit_lp_from_decay, resolve_lp
-from optocell.io.atomic import write_json
+from optocell.io.jsoncsv import write_json
 
 
 def main(argv=None) -> None:

@@ -27,8 +27,9 @@ from optocell.fit import presets
 from optocell.fit.data import curve_from_arrays, read_curve, write_curve_csv
 from optocell.fit.photoactivation import build_trace, fit_curve, sample_profile
 from optocell.fit.selection import select_models
-from optocell.io.atomic import write_csv, write_json
-from optocell.plot.fit import plot_fit_summary, plot_selection, save
+from optocell.io.jsoncsv import write_csv, write_json
+from optocell.plot import save
+from optocell.plot.fit import plot_fit_summary, plot_selection
 
 
 def simulate(preset: str, mesh_size_um: float, seed: int = 0):

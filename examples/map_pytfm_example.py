@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from optocell import tfm
-from optocell.imaging import write_image
+from optocell.imagefiles import write_image
 from optocell.io.maps import read_maps, write_maps
 from optocell.maps.masks import apply_mask
 from optocell.maps.measure import measure_maps

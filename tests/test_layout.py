@@ -157,7 +157,7 @@ def test_no_module_re_exports_a_name_it_imports():
     borrowed = {f: _imported_names(t) - _defined_names(t) for f, t in trees.items()}
     sources = [(f"src/optocell/{f}", t, f) for f, t in trees.items()]
     root = PKG.parents[1]
-    for d in ("tests", "benchmarks", "docs"):
+    for d in ("tests", "benchmarks", "docs", "examples", "scripts"):
         sources += [(p.relative_to(root).as_posix(), ast.parse(p.read_text(encoding="utf-8")), None)
                     for p in sorted((root / d).rglob("*.py"))]
     bad = []
