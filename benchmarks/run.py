@@ -534,7 +534,7 @@ def section_fit(args, R: Report) -> list:
     tgt = []
     try:
         from optocell.activation import DoubleSigmoid
-        from optocell.fit import presets
+        from optocell import presets
         from optocell.fit.photoactivation import build_trace, fit_curve
         from optocell.fit.selection import select_models
     except Exception as exc:  # the fit module may not exist yet

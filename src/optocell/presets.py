@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import copy
 
-from ..errors import InputError
+from .errors import InputError
 
 __all__ = ["names", "get", "canonical_name", "default_motor", "PRESETS"]
 
@@ -126,7 +126,7 @@ def get(name: str) -> dict:
 
 def profile(name: str):
     """The preset's PA stress profile as an :mod:`optocell.activation` object."""
-    from ..activation import make_profile
+    from .activation import make_profile
 
     p = get(name)
     return make_profile(p["profile"], sigma0_kPa=p["sigma0_kPa"], t_act_s=p["t_act_s"], t_rel_s=p["t_rel_s"],
