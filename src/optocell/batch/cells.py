@@ -78,53 +78,19 @@ def run_batch(source, out, base_options: Optional[dict] = None, conditions_map: 
     total)`` is called after every fitted cell. Everything is validated before anything is
     written; a cell that fails is recorded and the batch goes on.
     """
-    from ..io.provenance import software_versions
     from ..io.jsoncsv import write_json
-    from .engine import SerialEngine, TaskError, run_tasks
+    from .engine import SerialEngine
 
     t_start = time.perf_counter()
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise InputError(f"out: {str(out)!r} exists and is not a folder")
-    cond_map = check_conditions({"conditions": conditions_map or {}})
-    from ..fit.columns import ReadOptions
-    from ..specs.fitting import READ_NAMES
-
-    base = dict(base_options or {})
-    read_opts = ReadOptions(**{f: base[n] for n, f in READ_NAMES if base.get(n) is not None})
-    cells = read_cells(source, condition=condition, read_options=read_opts)
-    if not cells:
-        raise InputError("CELLS: no cells to fit")
-    conds = list(dict.fromkeys(c.condition for c in cells))
-    options = options_for_conditions(conds, dict(base_options or {}), cond_map)
+    cells, options = _cells_and_options(source, base_options, conditions_map, condition)
     todo, reused = plan_batch(cells, options, out, retry_failed)
     engine = engine or SerialEngine()
     log.info("%d cell(s): %d to fit, %d already done (engine %s)", len(cells), len(todo), len(reused), engine.name)
-
-    cdir = out / "cells"
-    cdir.mkdir(parents=True, exist_ok=True)
-    tasks = [{"cell": c.to_task(), "options": options[c.condition].to_dict()} for c in todo]
-    done = [0]
-    if progress is not None and todo:
-        progress(0, len(todo))  # the bar from the start, not after the first cell (~20 s with --select)
     results = dict(reused)
-
-    def on_result(i, res):
-        c = todo[i]
-        o = options[c.condition]
-        if isinstance(res, TaskError):
-            log.warning("cell %s (%s) failed: %s", c.cell_id, c.condition, res.reason)
-            if not res.input_error:
-                log.debug("cell %s traceback:\n%s", c.cell_id, res.traceback)
-            res = failed_result(c, res.reason)
-        rec = cell_record(res, c, o, load_json(cdir / f"{c.key}.json"))
-        write_json(cdir / f"{c.key}.json", rec)
-        results[c.key] = rec
-        done[0] += 1
-        if progress is not None:
-            progress(done[0], len(todo))
-
-    run_tasks(cell_task, tasks, engine, on_result=on_result)
+    _fit_cells(todo, options, out / "cells", engine, progress, results)
     rows = [results[c.key] for c in cells]
     n_warn = sum(1 for r in rows if r.get("status") == "ok" and r.get("warnings"))
     if n_warn:
@@ -134,11 +100,59 @@ def run_batch(source, out, base_options: Optional[dict] = None, conditions_map: 
     res.written = write_tables(out, rows, options, plot=plot)
     res.written += write_cell_outputs(out, cells, results, plot=plot, time_axis=time_axis)
     res.wall_s = time.perf_counter() - t_start
-    from ..io.provenance import run_record
-
-    manifest = {"command": "batch", **run_record(), "source": str(source), "condition": condition,
-                "options": {c: o.to_dict() for c, o in options.items()},
-                "options_sha256": {c: o.sha256() for c, o in options.items()},
-                "engine": res.engine, **res.summary(), "wall_s": res.wall_s, "software": software_versions()}
-    res.written.append(write_json(out / "batch.json", manifest))
+    res.written.append(write_json(out / "batch.json", _batch_record(res, source, condition, options)))
     return res
+
+
+def _cells_and_options(source, base_options, conditions_map, condition) -> tuple:
+    """(the cells of ``source``, ``{condition: FitOptions}``), every input checked."""
+    from ..fit.columns import ReadOptions
+    from ..specs.fitting import READ_NAMES
+
+    cond_map = check_conditions({"conditions": conditions_map or {}})
+    base = dict(base_options or {})
+    read_opts = ReadOptions(**{f: base[n] for n, f in READ_NAMES if base.get(n) is not None})
+    cells = read_cells(source, condition=condition, read_options=read_opts)
+    if not cells:
+        raise InputError("CELLS: no cells to fit")
+    conds = list(dict.fromkeys(c.condition for c in cells))
+    return cells, options_for_conditions(conds, dict(base_options or {}), cond_map)
+
+
+def _fit_cells(todo: list, options: dict, cdir: Path, engine, progress, results: dict) -> None:
+    """Fit the cells ``todo`` on ``engine``; each result is written to ``cdir`` as it arrives
+    (``results[cell key]``; a failed cell is recorded with its reason)."""
+    from ..io.jsoncsv import write_json
+    from .engine import TaskError, run_tasks
+
+    cdir.mkdir(parents=True, exist_ok=True)
+    tasks = [{"cell": c.to_task(), "options": options[c.condition].to_dict()} for c in todo]
+    done = [0]
+    if progress is not None and todo:
+        progress(0, len(todo))  # the bar from the start, not after the first cell (~20 s with --select)
+
+    def on_result(i, res):
+        c = todo[i]
+        if isinstance(res, TaskError):
+            log.warning("cell %s (%s) failed: %s", c.cell_id, c.condition, res.reason)
+            if not res.input_error:
+                log.debug("cell %s traceback:\n%s", c.cell_id, res.traceback)
+            res = failed_result(c, res.reason)
+        rec = cell_record(res, c, options[c.condition], load_json(cdir / f"{c.key}.json"))
+        write_json(cdir / f"{c.key}.json", rec)
+        results[c.key] = rec
+        done[0] += 1
+        if progress is not None:
+            progress(done[0], len(todo))
+
+    run_tasks(cell_task, tasks, engine, on_result=on_result)
+
+
+def _batch_record(res: BatchResult, source, condition, options: dict) -> dict:
+    """batch.json: the command line, options (and their sha256), engine, counts, software."""
+    from ..io.provenance import run_record, software_versions
+
+    return {"command": "batch", **run_record(), "source": str(source), "condition": condition,
+            "options": {c: o.to_dict() for c, o in options.items()},
+            "options_sha256": {c: o.sha256() for c, o in options.items()},
+            "engine": res.engine, **res.summary(), "wall_s": res.wall_s, "software": software_versions()}
