@@ -38,7 +38,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from test_fit_helpers import real_trace, synthetic_curve  # noqa: E402
 
 from optocell.activation import DoubleSigmoid  # noqa: E402
-from optocell.fit import presets  # noqa: E402
+from optocell import presets  # noqa: E402
 from optocell.fit.photoactivation import fit_curve  # noqa: E402
 
 SHORT = {"sigma_back_kPa": "s_back", "sigma0_kPa": "s0", "sigma_max_kPa": "s_max", "t_act_s": "t_act",

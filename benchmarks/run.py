@@ -533,7 +533,7 @@ def section_fit(args, R: Report) -> list:
     tgt = []
     try:
         from optocell.activation import DoubleSigmoid
-        from optocell.fit import presets
+        from optocell import presets
         from optocell.fit.forward import build_trace
         from optocell.fit.photoactivation import fit_curve
         from optocell.fit.selection import select_models

@@ -168,7 +168,7 @@ def make_data(work: Path) -> dict:
     import numpy as np
 
     from optocell.activation import DoubleSigmoid
-    from optocell.fit import presets
+    from optocell import presets
     from optocell.fit.data import curve_from_arrays, write_curve_csv
     from optocell.mesh import build_mesh, export_npz
     from optocell.params import Model

@@ -20,8 +20,9 @@ import numpy as np
 from optocell import analytic
 from optocell.errors import InputError
 from optocell.fit.baseline import fit_lp_from_decay
-from optocell.io.atomic import write_json
-from optocell.specs.assemble import FitOptions, FitProblem
+from optocell.io.jsoncsv import write_json
+from optocell.specs.assemble import FitProblem
+from optocell.specs.fitting import FitOptions
 
 
 def main(argv=None) -> None:

@@ -14,7 +14,8 @@ import pytest
 
 from optocell.errors import InputError
 from optocell.specs import table as T
-from optocell.specs.assemble import FitOptions, FitProblem, fit_options_from, fit_problem, solve_static_run
+from optocell.specs.assemble import FitProblem, fit_options_from, fit_problem, solve_static_run
+from optocell.specs.fitting import FitOptions
 from optocell.specs.spec import RunSpec
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "optocell"

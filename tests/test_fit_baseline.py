@@ -105,7 +105,8 @@ def test_decay_profile_file_and_errors(tmp_path):
 
 def test_resolve_lp():
     """The one l_p resolver (optocell.specs.lp): given, unknown (refused by the problem), decay."""
-    from optocell.specs.assemble import FitOptions, FitProblem
+    from optocell.specs.assemble import FitProblem
+    from optocell.specs.fitting import FitOptions
     from optocell.specs.lp import resolve_lp
 
     g = resolve_lp({"lp": 3.75}, "given")

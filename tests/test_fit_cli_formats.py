@@ -177,17 +177,17 @@ def test_drift_option_on_the_command_line(capsys, lab_files):
 
 def test_fit_select_builds_each_laws_forward_model_once(capsys, lab_files, monkeypatch):
     """`fit --select`: the fitted law's forward model is reused by the selection (one build per law)."""
-    from optocell.fit import photoactivation as pa
+    from optocell.fit.forward import Forward
     from optocell.laws import FIT_LAWS
 
     made = []
-    init = pa.Forward.__init__
+    init = Forward.__init__
 
     def counted(self, *a, **k):
         made.append(a[1] if len(a) > 1 else k.get("law"))
         init(self, *a, **k)
 
-    monkeypatch.setattr(pa.Forward, "__init__", counted)
+    monkeypatch.setattr(Forward, "__init__", counted)
     code, out, err = _run(capsys, ["fit", str(lab_files / "plain.csv"), *BASE, "--select", "--dt", "10", "--json"])
     assert code == 0, err
     assert sorted(made) == sorted(FIT_LAWS) and len(json.loads(out)["ranking"]) == 9

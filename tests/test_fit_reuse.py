@@ -7,6 +7,7 @@ import numpy as np
 
 from optocell.activation import DoubleSigmoid
 from optocell.fit import photoactivation as pa
+from optocell.fit.forward import Forward
 from optocell.fit.selection import select_models
 
 from test_fit_helpers import synthetic_curve, toy_trace
@@ -14,13 +15,13 @@ from test_fit_helpers import synthetic_curve, toy_trace
 
 def _counting(monkeypatch):
     made = []
-    init = pa.Forward.__init__
+    init = Forward.__init__
 
     def counted(self, *a, **k):
         made.append(a[1] if len(a) > 1 else k.get("law"))
         init(self, *a, **k)
 
-    monkeypatch.setattr(pa.Forward, "__init__", counted)
+    monkeypatch.setattr(Forward, "__init__", counted)
     return made
 
 
@@ -47,7 +48,7 @@ def test_selection_reuses_the_fits_forward_model(monkeypatch):
 def test_model_evaluations_are_counted_per_fit():
     curve, _ = synthetic_curve(toy_trace, "kelvin-voigt", DoubleSigmoid(1.0, 60.0, 300.0, 20.0, 40.0), 2.23,
                                seed=0, dt=0.25, every=5.0)
-    fwd = pa.Forward(toy_trace, "kelvin-voigt", curve.time_s)
+    fwd = Forward(toy_trace, "kelvin-voigt", curve.time_s)
     first = pa.fit_photoactivation(curve, fwd, "rectangular", quiet=True)
     assert first.n_model_evaluations == fwd.n_evals  # the unit run + this fit's runs
     before = fwd.n_evals

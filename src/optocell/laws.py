@@ -61,6 +61,12 @@ import numpy as np
 
 from .errors import InputError, canonical_choice
 
+__all__ = ["INTEGRATORS", "INTEGRATOR_ALIASES", "canonical_integrator", "FullContext",
+           "step_coefficients", "filter_modes", "linear_scan", "run_in_state", "Law", "Elastic",
+           "KelvinVoigt", "Viscous", "Maxwell", "LAW_CLASSES", "LAWS", "SOLIDS", "FLUIDS",
+           "LAW_ALIASES", "canonical_law", "fit_laws", "excluded_laws", "fittable_law", "get_law",
+           "step_matrix", "run_in_steps", "MAX_RUN_IN_STEPS"]
+
 # --------------------------------------------------------------------------- names
 INTEGRATORS = ("backward-euler", "exact")
 INTEGRATOR_ALIASES = {"be": "backward-euler", "euler": "backward-euler", "implicit-euler": "backward-euler",

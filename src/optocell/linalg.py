@@ -19,6 +19,8 @@ import numpy as np
 
 from .scipy_import import sparse_module
 
+__all__ = ["available_backends", "factorize"]
+
 log = logging.getLogger(__name__)
 
 
@@ -52,9 +54,6 @@ class _Cholespy:
         x = np.zeros_like(b)
         self._s.solve(b, x)
         return x
-
-
-from .blas import single_thread_blas  # noqa: E402,F401  (re-exported; one implementation)
 
 
 def available_backends() -> list[str]:

@@ -31,6 +31,9 @@ from .mesh import Mesh
 from .motor import MotorField
 from .scipy_import import sparse_module
 
+__all__ = ["INTORDER_MASS", "INTORDER_STIFF", "Operators", "assemble", "mesh_digest", "persistent", "load_or_assemble",
+           "assemble_reference"]
+
 log = logging.getLogger(__name__)
 #: the matrices an operator set loaded from the disk cache builds on first use (scipy.sparse)
 _MATRICES = ("K_lam", "K_mu", "M_adh")
@@ -242,7 +245,7 @@ def persistent(mesh: Mesh, motor: MotorField = None) -> bool:
     """Only content-keyed inputs go to the disk cache.
 
     Region tensors are content; a pointwise field qualifies when its function computes its own
-    content key from its data (e.g. :class:`optocell.imaging.OrientationField` hashes the image
+    content key from its data (e.g. :class:`optocell.orientation.OrientationField` hashes the image
     and parameters). A hand-given ``content_key`` is trusted within a process, not across them.
     """
     if not getattr(mesh, "key", None):

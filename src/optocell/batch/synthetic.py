@@ -6,6 +6,8 @@ from typing import Optional
 
 from .celldata import CELL, CONDITION, ENERGY, TIME
 
+__all__ = ["synthetic_cells", "write_synthetic_cells"]
+
 
 def synthetic_cells(n_cells: int = 4, conditions=("control",), seed: int = 0, pattern: str = "disc",
                     area_um2: float = 500.0, lp_um: Optional[float] = None, motor="y", law: str = "kelvin-voigt",
@@ -65,7 +67,7 @@ def synthetic_cells(n_cells: int = 4, conditions=("control",), seed: int = 0, pa
 
 def write_synthetic_cells(path, **kw) -> dict:
     """:func:`synthetic_cells` written to ``path`` (long CSV table, atomically); returns the truth."""
-    from ..io.atomic import write_csv
+    from ..io.jsoncsv import write_csv
 
     cols = synthetic_cells(**kw)
     truth = cols.pop("truth")

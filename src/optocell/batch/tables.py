@@ -9,6 +9,9 @@ from typing import Optional
 
 from .task import PARAMETERS, STATISTICS
 
+__all__ = ["CELL_COLUMNS", "EXTRA_COLUMNS", "cell_columns", "condition_columns", "write_tables", "write_cell_outputs",
+           "read_cells_csv"]
+
 #: leading columns of cells.csv, in order
 CELL_COLUMNS = (("cell_id", "condition") + PARAMETERS + tuple(f"{p}_stderr" for p in PARAMETERS) + STATISTICS
                 + ("status", "reason"))
@@ -78,12 +81,14 @@ def condition_columns(rows: list, options: Optional[dict] = None) -> dict:
 
 def write_tables(out: Path, rows: list, options: Optional[dict] = None, plot: bool = True) -> list:
     """Write cells.csv, conditions.csv (and parameters.png) atomically; return the paths."""
-    from ..io.atomic import atomic_path, write_csv
+    from ..atomicfile import atomic_path
+    from ..io.jsoncsv import write_csv
 
     written = [write_csv(out / "cells.csv", cell_columns(rows)), write_csv(out / "conditions.csv",
                                                                          condition_columns(rows, options))]
     if plot:
-        from ..plot.batch import plot_parameter_distributions, png_bytes
+        from ..plot.batch import plot_parameter_distributions
+        from ..plot.common import png_bytes
 
         data = png_bytes(plot_parameter_distributions(rows))
         with atomic_path(out / "parameters.png") as tmp:
@@ -101,7 +106,8 @@ def write_cell_outputs(out: Path, cells: list, results: dict, plot: bool = True,
     import numpy as np
 
     from ..fit.selection import rank_per_condition
-    from ..io.atomic import write_bytes, write_csv
+    from ..io.atomic import write_bytes
+    from ..io.jsoncsv import write_csv
     from .celldata import safe_name
 
     written = []
@@ -119,7 +125,8 @@ def write_cell_outputs(out: Path, cells: list, results: dict, plot: bool = True,
         cols = {k: [t[k] for t in table] for k in (table[0] if table else ())}
         written.append(write_csv(out / f"selection_{safe_name(str(cond))}.csv", cols))
     if plot and rows:
-        from ..plot.batch import contact_sheet_pages, plot_contact_sheet, png_bytes
+        from ..plot.batch import contact_sheet_pages, plot_contact_sheet
+        from ..plot.common import png_bytes
 
         pages = contact_sheet_pages(rows)  # 24 cells a page: contact_sheet.png, contact_sheet_2.png, ...
         for k, page in enumerate(pages, 1):

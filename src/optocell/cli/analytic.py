@@ -7,6 +7,8 @@ import numpy as np
 from . import options
 from .common import print_json, print_table
 
+__all__ = ["register", "run", "write_outputs"]
+
 
 def register(sub):
     options.add_command(sub, "analytic", run, "analytic isotropic disc: U_s, F_tot, u_r(r) and asymptotes (Section 4)")
@@ -26,7 +28,7 @@ def run(args) -> int:
     d = analytic.disc_summary(area, lp, v["sigma_back"], cell, sub)
     d["section9"] = scaling.section9(model, area, sigma_kPa=v["sigma_back"])
     if spec.output.out:
-        from ..io.atomic import staged_dir
+        from ..io.outdir import staged_dir
 
         with staged_dir(spec.output.out, "analytic") as out:
             write_outputs(out, d, lp, v["sigma_back"], cell)
@@ -40,7 +42,7 @@ def run(args) -> int:
 def write_outputs(out, d: dict, lp: float, sigma_kPa: float, cell) -> None:
     """profile.csv (u_r(r)), analytic.json and fig1.png into the folder ``out``."""
     from .. import analytic
-    from ..io.atomic import write_csv, write_json
+    from ..io.jsoncsv import write_csv, write_json
     from ..plot.common import new_figure, save
     from ..plot.static import analytic_curves
 

@@ -16,6 +16,8 @@ from pathlib import Path
 from ..errors import InputError
 from .common import print_json, print_table
 
+__all__ = ["register", "run_decay", "run_energy", "run_actin", "run_adhesion", "run_images", "run_samples"]
+
 log = logging.getLogger(__name__)
 
 
@@ -91,7 +93,7 @@ def _write(args, command: str, files) -> list:
     returning the paths it wrote; → their final paths (``[]`` without ``--out``)."""
     if args.out is None:
         return []
-    from ..io.atomic import staged_dir
+    from ..io.outdir import staged_dir
 
     with staged_dir(args.out, command) as tmp:
         written = files(tmp)
@@ -115,7 +117,7 @@ def run_decay(args) -> int:
     if len(given) > 1:
         raise InputError("outline: give only one of --polygon or --mask (or --pattern with --area)")
     if args.mask:
-        from ..imaging import read_mask
+        from ..imagefiles import read_mask
 
         if args.pixel_size is None:
             raise InputError("--pixel-size: required with --mask (µm per pixel)")
@@ -130,8 +132,9 @@ def run_decay(args) -> int:
     out = res.to_dict()
 
     def files(tmp):
-        from ..io.atomic import write_csv, write_json
-        from ..plot.analysis import plot_decay, save
+        from ..io.jsoncsv import write_csv, write_json
+        from ..plot.analysis import plot_decay
+        from ..plot.common import save
 
         ax = plot_decay(res)
         return [write_csv(tmp / "decay_profile.csv", res.profile.as_columns()),
@@ -158,8 +161,9 @@ def run_energy(args) -> int:
     out = res.to_dict()
 
     def files(tmp):
-        from ..io.atomic import write_csv, write_json
-        from ..plot.analysis import plot_energy_increase, plot_normalized_curves, save
+        from ..io.jsoncsv import write_csv, write_json
+        from ..plot.analysis import plot_energy_increase, plot_normalized_curves
+        from ..plot.common import save
 
         ax1, ax2 = plot_energy_increase(res), plot_normalized_curves(res)
         return [write_csv(tmp / "energy_cells.csv", E.cells_columns(res)),
@@ -181,7 +185,7 @@ def run_energy(args) -> int:
 
 def run_actin(args) -> int:
     from ..analysis.actin import analyze_actin
-    from ..imaging import check_mask, read_image, read_mask
+    from ..imagefiles import check_mask, read_image, read_mask
 
     _check_out(args)
     img = read_image(args.image, field="IMAGE")
@@ -193,8 +197,9 @@ def run_actin(args) -> int:
     out = res.to_dict()
 
     def files(tmp):
-        from ..io.atomic import write_json
-        from ..plot.analysis import plot_actin_overlay, save
+        from ..io.jsoncsv import write_json
+        from ..plot.analysis import plot_actin_overlay
+        from ..plot.common import save
 
         ax = plot_actin_overlay(img, res)
         return [write_json(tmp / "actin.json", out), save(ax, tmp / "actin_overlay.png")]
@@ -209,7 +214,7 @@ def run_actin(args) -> int:
 
 def run_adhesion(args) -> int:
     from ..analysis.adhesion import analyze_adhesion, parse_threshold
-    from ..imaging import check_mask, read_image, read_mask
+    from ..imagefiles import check_mask, read_image, read_mask
 
     _check_out(args)
     threshold = parse_threshold(args.threshold)
@@ -224,8 +229,9 @@ def run_adhesion(args) -> int:
     out = res.to_dict()
 
     def files(tmp):
-        from ..io.atomic import write_json
-        from ..plot.analysis import plot_adhesion, save
+        from ..io.jsoncsv import write_json
+        from ..plot.analysis import plot_adhesion
+        from ..plot.common import save
 
         ax = plot_adhesion(img, mask, res)
         return [write_json(tmp / "adhesion.json", out), save(ax, tmp / "adhesion.png")]
@@ -252,8 +258,9 @@ def run_images(args) -> int:
     out = res.to_dict()
 
     def files(tmp):
-        from ..io.atomic import write_csv, write_json
-        from ..plot.analysis import plot_image_set, save
+        from ..io.jsoncsv import write_csv, write_json
+        from ..plot.analysis import plot_image_set
+        from ..plot.common import save
 
         ax = plot_image_set(res)
         return [write_csv(tmp / f"{args.kind}_cells.csv", res.columns()),
@@ -276,7 +283,7 @@ def run_samples(args) -> int:
     from ..analysis.samples import write_samples
 
     _check_out(args)
-    from ..io.atomic import staged_dir
+    from ..io.outdir import staged_dir
 
     with staged_dir(args.out, "analyze samples") as tmp:
         truth = write_samples(tmp)

@@ -34,7 +34,9 @@ from pathlib import Path
 
 from ..errors import InputError
 from . import options
-from .common import Progress, print_json, print_table  # noqa: F401  (Progress re-exported)
+from .common import Progress, print_json, print_table
+
+__all__ = ["register", "base_options", "batch_files", "run"]
 
 log = logging.getLogger(__name__)
 
@@ -72,7 +74,8 @@ def batch_files(out: Path, res) -> list:
 
 
 def run(args) -> int:
-    from ..batch.cells import read_conditions, run_batch
+    from ..batch.cells import run_batch
+    from ..batch.conditions import read_conditions
     from ..batch.engine import check_scheduler, make_engine
     from .fit import check_out
 
@@ -82,7 +85,7 @@ def run(args) -> int:
     check_scheduler(spec.engine.scheduler)
     cond_map = read_conditions(spec.fit.conditions) if spec.fit.conditions else None
     progress = Progress("cell", enabled=not (spec.output.no_progress or spec.output.json))
-    from ..io.atomic import resumable_dir
+    from ..io.outdir import resumable_dir
 
     try:
         # locked for the run, resumable; at the end the folder holds exactly this run's files

@@ -5,6 +5,9 @@ from __future__ import annotations
 import argparse
 import sys
 
+__all__ = ["number_type", "positive_float", "finite_float", "print_json", "print_table", "is_terminal", "Progress",
+           "ElapsedBar"]
+
 
 
 def number_type(name: str, lo: float = float("-inf"), lo_open: bool = False):
@@ -32,7 +35,7 @@ def finite_float(name: str):
 
 
 def print_json(obj) -> None:
-    from ..io.atomic import dumps_json
+    from ..io.jsoncsv import dumps_json
 
     text = dumps_json(obj)  # strict JSON: a NaN/inf anywhere is refused, naming its key
     sys.stdout.write(text + "\n")

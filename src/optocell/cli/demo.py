@@ -16,6 +16,8 @@ import numpy as np
 from . import options
 from .common import print_json
 
+__all__ = ["register", "run", "static_step", "time_course_step", "fit_step"]
+
 
 def register(sub):
     options.add_command(sub, "demo", run, "run the built-in example end to end (static, time course, fit) into --out",
@@ -23,7 +25,8 @@ def register(sub):
 
 
 def run(args) -> int:
-    from ..io.atomic import staged_dir, write_json
+    from ..io.jsoncsv import write_json
+    from ..io.outdir import staged_dir
 
     t0 = time.perf_counter()
     args = options.checked(args)  # --out (default optocell-demo), --mesh-size, --seed: their rows
@@ -78,7 +81,7 @@ def static_step(out, h, say) -> dict:
 def time_course_step(out, h, say):
     """2. The paper's Disc 1000 µm² time course → ``(report, time course, system, preset, profile)``."""
     from .. import presets
-    from ..io.atomic import write_csv, write_json
+    from ..io.jsoncsv import write_csv, write_json
     from ..plot.timecourse import energy_figure
     from ..specs.assemble import build_run
     from ..specs.spec import RunSpec

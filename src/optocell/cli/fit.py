@@ -30,6 +30,8 @@ from . import options
 from .common import print_json, print_table
 from .figures import FigureProcess, figure_process
 
+__all__ = ["register", "check_out", "run"]
+
 log = logging.getLogger(__name__)
 
 def register(subparsers) -> None:
@@ -70,7 +72,7 @@ def _run(args, spec, out, figures) -> int:
                        options=ReadOptions(**problem.read_fields()))
     problem.require_lp()
     bar = _progress(spec, opts)
-    from ..fit.photoactivation import system_trace
+    from ..fit.forward import system_trace
 
     trace = system_trace(problem.system())
     bar(1, bar.total)
@@ -202,7 +204,7 @@ def _write_outputs(spec, opts, data_file, curve, fit, selection, decay, versions
     publish the folder as a whole."""
     from .. import presets
     from ..fit.outputs import fit_columns, fit_document, headline, write_fit_outputs
-    from ..io.atomic import staged_dir
+    from ..io.outdir import staged_dir
 
     if job is None and not spec.output.no_plot:
         job = FigureProcess(inline=True).submit("optocell.fit.outputs:fit_figures", fit, curve, selection,

@@ -28,6 +28,8 @@ from ..errors import InputError
 from . import options
 from .common import print_json, print_table
 
+__all__ = ["register", "read_args_maps", "describe_maps", "run_info", "run_energy", "synthesise", "run_synth"]
+
 _SUBJECT = ("path", {"metavar": "PATH", "help": "maps: pyTFM prefix or folder, .npz, Tx.npy/Tx.tif stack, .mat or .csv"})
 _HELP = {"info": "what a map file holds (format, frames, grid, units, mask, NaN fraction)",
          "energy": "strain energy, contractility and forces per frame (energy.csv for optocell fit)",
@@ -167,7 +169,8 @@ def run_energy(args) -> int:
     result.update(region=info["region"], energy_from=cli_fields(info["energy_from"], "map energy"))
     written = []
     if args.out is not None:
-        from ..io.atomic import staged_dir, write_csv, write_json
+        from ..io.jsoncsv import write_csv, write_json
+        from ..io.outdir import staged_dir
         from ..io.provenance import software_versions
 
         record = {**result, "frames": frames, "command_line": _command_line(args), "working_directory": os.getcwd(),
@@ -273,7 +276,7 @@ def _publish_files(write, target: Path, overwrite: bool) -> list:
 
 
 def run_synth(args) -> int:
-    from ..io.atomic import write_json
+    from ..io.jsoncsv import write_json
     from ..io.maps import write_maps
     from ..io.provenance import software_versions
 

@@ -35,6 +35,8 @@ from ..errors import InputError
 from . import options
 from .common import print_json, print_table
 
+__all__ = ["COMMAND", "register", "run"]
+
 log = logging.getLogger(__name__)
 
 _SUBJECT = ("path", {"metavar": "PATH", "help": "maps: pyTFM prefix or folder, .npz, Tx.npy/Tx.tif stack, .mat or .csv"})
@@ -245,7 +247,9 @@ def _document(a, maps, prep, result) -> dict:
 def _write(a, out, maps, prep, result, doc, job=None) -> list:
     import numpy as np
 
-    from ..io.atomic import staged_dir, write_bytes, write_csv, write_json
+    from ..io.atomic import write_bytes
+    from ..io.jsoncsv import write_csv, write_json
+    from ..io.outdir import staged_dir
     from ..maps.stack import sigma_table
 
     png = None if job is None else job.result()["map_fit.png"]

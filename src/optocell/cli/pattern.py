@@ -16,6 +16,8 @@ from pathlib import Path
 from . import options
 from .common import print_json, print_table
 
+__all__ = ["register", "describe", "run"]
+
 _IMAGE = (".png", ".tif", ".tiff")
 _GEOJSON = (".geojson", ".json")
 
@@ -113,7 +115,8 @@ def run(args) -> int:
             raise InputError(f"--out: cannot write {out} ({exc.strerror or exc})") from None
         d["file"] = str(out)
     else:
-        from ..io.atomic import staged_dir, write_json
+        from ..io.jsoncsv import write_json
+        from ..io.outdir import staged_dir
         from ..mesh import build_mesh
         from ..plot.pattern import pattern_figure
 

@@ -41,6 +41,8 @@ import numpy as np
 
 from ..errors import InputError
 
+__all__ = ["EnergyCurve", "read_curve", "curve_from_arrays", "write_curve_csv", "MIN_PRE", "MIN_POST"]
+
 log = logging.getLogger(__name__)
 
 TIME = "time_s"
@@ -432,7 +434,7 @@ def _population(t: np.ndarray, u: np.ndarray):
 
 def write_curve_csv(path, curve: EnergyCurve) -> Path:
     """Write a curve in the simple layout (atomically)."""
-    from ..io.atomic import write_csv
+    from ..io.jsoncsv import write_csv
 
     cols = {TIME: curve.time_s, ENERGY: curve.strain_energy_pJ}
     if curve.std_pJ is not None:
@@ -442,6 +444,3 @@ def write_curve_csv(path, curve: EnergyCurve) -> Path:
     if curve.n is not None:
         cols[N] = curve.n
     return write_csv(path, cols)
-
-
-__all__ = ["EnergyCurve", "read_curve", "curve_from_arrays", "write_curve_csv", "MIN_PRE", "MIN_POST"]

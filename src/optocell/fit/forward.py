@@ -23,6 +23,7 @@ import numpy as np
 from ..activation import NoActivation
 from ..errors import InputError, require_positive
 from ..laws import fittable_law
+from ..params import DEFAULT_AREA_UM2
 
 log = logging.getLogger(__name__)
 
@@ -51,7 +52,7 @@ def system_trace(system) -> TraceFn:
     return trace
 
 
-def build_trace(pattern="disc", area_um2: float = 1000.0, lp_um: Optional[float] = None, motor="default",
+def build_trace(pattern="disc", area_um2: float = DEFAULT_AREA_UM2, lp_um: Optional[float] = None, motor="default",
                 mesh_size_um: Optional[float] = None, model=None, pa_region=None, mesh_grading=None,
                 pa_motor=None) -> TraceFn:
     """Build (once; cached by :func:`optocell.system.build_system`) the system of a pattern and

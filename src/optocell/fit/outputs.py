@@ -14,6 +14,8 @@ from typing import Optional
 
 import numpy as np
 
+__all__ = ["headline", "fit_columns", "fit_document", "fit_figures", "figure_context", "write_fit_outputs"]
+
 
 def headline(fit, selection=None) -> tuple:
     """``(fit shown as the result, description)``: the AIC winner when there is a selection."""
@@ -81,7 +83,8 @@ def fit_figures(fit, curve, selection=None, context: str = "", time_axis: str = 
     """``{"fit.png": bytes, ["selection.png": bytes]}`` (the headline fit in fit.png);
     ``context``: the file, pattern and l_p line of the title (:func:`figure_context`);
     ``time_axis``: ``s``, ``min`` or ``pa`` (seconds relative to the PA onset)."""
-    from ..plot.fit import plot_fit_summary, plot_selection, png_bytes
+    from ..plot.fit import plot_fit_summary, plot_selection
+    from ..plot.common import png_bytes
 
     head, desc = headline(fit, selection)
     out = {"fit.png": png_bytes(plot_fit_summary(head, curve, headline=desc["text"], context=context,
@@ -93,7 +96,8 @@ def fit_figures(fit, curve, selection=None, context: str = "", time_axis: str = 
 
 def write_fit_outputs(out, doc: dict, cols: dict, pngs: dict, selection=None) -> list:
     """Write everything into ``out`` (each file atomically); returns the paths written."""
-    from ..io.atomic import atomic_path, write_csv, write_json
+    from ..atomicfile import atomic_path
+    from ..io.jsoncsv import write_csv, write_json
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -105,6 +109,3 @@ def write_fit_outputs(out, doc: dict, cols: dict, pngs: dict, selection=None) ->
             tmp.write_bytes(data)
         written.append(out / name)
     return written
-
-
-__all__ = ["headline", "fit_columns", "fit_document", "fit_figures", "figure_context", "write_fit_outputs"]

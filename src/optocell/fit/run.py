@@ -26,7 +26,8 @@ def fit_one(problem, curve, quiet: bool = True, trace=None,
             step: Optional[Callable[[str, str], None]] = None) -> CurveFit:
     """Fit ``curve`` with ``problem`` (``trace``: its energy trace, if already built; ``quiet``:
     findings are only logged; ``step(law, profile)``: called after each --select combination)."""
-    from .photoactivation import fit_curve, system_trace
+    from .forward import system_trace
+    from .photoactivation import fit_curve
 
     o = problem.options
     trace = system_trace(problem.system()) if trace is None else trace

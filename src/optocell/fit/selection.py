@@ -24,6 +24,8 @@ from .parameters import check_profile
 from .photoactivation import StressRangeError, fit_photoactivation
 from .result import PAFit
 
+__all__ = ["Selection", "select_models", "rank_per_condition"]
+
 log = logging.getLogger(__name__)
 
 

@@ -24,6 +24,9 @@ from typing import Sequence
 
 import numpy as np
 
+__all__ = ["CORRELATION_LIMIT", "RELATIVE_ERROR_LIMIT", "BOUND_TOLERANCE", "information_criteria",
+           "covariance", "correlation", "identifiability"]
+
 log = logging.getLogger(__name__)
 
 #: correlation above which a pair of parameters is reported as not separately identifiable

@@ -6,6 +6,9 @@ import numpy as np
 
 from .common import axes_or_new, new_figure
 
+__all__ = ["displacement_map", "stress_map", "traction_map", "is_disc_like", "ray_samples", "radial_profile",
+           "static_figure", "analytic_curves"]
+
 
 def _tri(mesh):
     import matplotlib.tri as mtri
@@ -62,7 +65,7 @@ def _field_map(result, ax, title: str, label: str, cmap: str, *values, **tripcol
 def is_disc_like(pattern) -> bool:
     """Patterns with a circular cell outline centred at the origin (disc, donut, hazard):
     there u_r(r) along radii is the natural profile (Fig. 2a)."""
-    from ..patterns import Circle
+    from ..shapes import Circle
 
     o = pattern.outline
     return isinstance(o, Circle) and o.cx == 0.0 and o.cy == 0.0

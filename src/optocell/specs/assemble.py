@@ -23,8 +23,8 @@ from . import build as B
 from .fitting import FitOptions, options_record
 from .lp import LpChoice, resolve_lp
 
-__all__ = ["build_system_of", "build_run", "solve_static_run", "FitProblem", "LpChoice", "fit_problem",
-           "fit_values", "resolve_lp", "fit_options_from", "FitOptions"]
+__all__ = ["build_system_of", "build_run", "solve_static_run", "FitProblem", "fit_problem", "fit_values",
+           "fit_options_from"]
 
 
 def build_system_of(v: Mapping, pattern=None):

@@ -20,7 +20,11 @@ from ..errors import InputError
 from ..mesh import HalfPlane
 from ..motor import MotorField, motor_field
 from ..params import Adhesion, Cell, Model, Substrate
-from ..patterns import Circle, Polygon, make_pattern
+from ..patterns import make_pattern
+from ..shapes import Circle, Polygon
+
+__all__ = ["build_model", "build_pattern", "build_motor", "build_pa_motor", "parse_onsets", "build_profile",
+           "build_pa_region", "build_simulation"]
 
 log = logging.getLogger(__name__)
 
@@ -39,7 +43,8 @@ def build_pattern(v: dict):
 
         return read_pattern_file(v["pattern_file"], field="pattern_file")
     if v.get("pattern_image"):
-        from ..imaging import mask_pattern, read_mask
+        from ..imagefiles import read_mask
+        from ..maskgeometry import mask_pattern
 
         if not v.get("pixel_size"):
             raise InputError("pixel_size: required with pattern_image (µm per pixel)")
@@ -61,7 +66,8 @@ def build_pattern(v: dict):
 
 def build_motor(v: dict, pattern) -> MotorField:
     if v.get("actin"):
-        from ..imaging import orientation_field, read_image
+        from ..imagefiles import read_image
+        from ..orientation import orientation_field
 
         if not v.get("pixel_size"):
             raise InputError("pixel_size: required with actin (µm per pixel)")

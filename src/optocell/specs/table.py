@@ -57,6 +57,12 @@ from typing import Any, Optional
 
 from ..errors import InputError, require_range
 from ..laws import LAW_CLASSES
+from ..params import DEFAULT_AREA_UM2
+
+__all__ = ["TYPES", "MOTOR_NAMES", "MOTOR_PREFIXES", "Option", "variant", "parse_range", "motor_value", "xy_value",
+           "SIM", "TC", "FIT", "COND", "PAT", "FIT_UNSET", "ANALYZE", "REPRO", "REPRO_SECTIONS", "MAP_READ",
+           "CACHE_KINDS", "OPTIONS", "MAP_FIT", "CLI_ONLY", "BY_NAME", "BY_KEY", "LIBRARY_NAMES", "options_for",
+           "lookup", "defaults"]
 
 
 def _law_help() -> str:
@@ -358,7 +364,7 @@ OPTIONS = [
            "micropattern name (optocell.patterns.PATTERN_NAMES: disc, donut, hazard, h, crossbow, ...)",
            SIM + FIT + COND + (DECAY,), "geometry",
            variants=(variant(DECAY, type="str", allowed=("disc", "square"), help="named cell outline (needs --area)"),)),
-    Option("area", "--area", "area_um2", "float", 1000.0, "(0, inf)",
+    Option("area", "--area", "area_um2", "float", DEFAULT_AREA_UM2, "(0, inf)",
            "projected cell area [µm²] (the outline's area; named patterns are sized by it unless --size is given)",
            SIM + FIT + COND + PAT + ("analytic", DECAY), "geometry", limits="[1e-3, 1e8]", defaults=((DECAY, None),),
            variants=(variant(DECAY, help="pattern area [µm²] (with --pattern)"),)),
