@@ -151,3 +151,22 @@ def test_an_entry_copied_from_another_cache_is_not_trusted(tmp_path, monkeypatch
     (b / "demo" / f.name).write_bytes(f.read_bytes())
     with pytest.raises(cache.CacheEntryError, match="signature mismatch"):
         cache.read_entry(b / "demo" / f.name, "demo", f.stem)
+
+
+def test_a_folder_another_process_is_making_a_cache_is_not_foreign(tmp_path, monkeypatch):
+    """Two workers' first use of one empty cache folder: the second sees the first's marker temp
+    file (``.optocell-cache.XXXX.tmp``, before the link) and must not call the folder foreign
+    (the race of tests/test_reliability_sigterm.py on two workers)."""
+    d = tmp_path / "shared"
+    d.mkdir()
+    (d / ".optocell-cache.q4woyu5j.tmp").write_text("{}")  # the other process, mid-way
+    monkeypatch.setenv("OPTOCELL_CACHE_DIR", str(d))
+    assert cache.load_or_build("demo", ["p"], _build())["x"][1] == 1.0
+    assert (d / cache.MARKER).is_file()
+    (d / "notes.txt").write_text("mine")  # a user's file is still refused in a folder without marker
+    other = tmp_path / "user"
+    other.mkdir()
+    (other / "notes.txt").write_text("mine")
+    (other / ".optocell-cache.abc.tmp").write_text("{}")
+    with pytest.raises(InputError, match="notes.txt"):
+        cache.check_root(other)

@@ -180,6 +180,30 @@ def _compare(got, want, rtol: float, where: str = "") -> list:
     return [] if ok else [f"{where}: {got!r} != {want!r}"]
 
 
+#: a --select combination this many AIC units behind the winner is decisively rejected: its least
+#: squares optimum is flat (on the example, Maxwell fits a curve with a steady baseline: ΔAIC > 600),
+#: so a faster search (issue 22) may stop elsewhere on the flat valley; such rows are compared
+#: at this rtol (measured: 4e-3 in σ_max, 1.3e-5 in AIC), everything else at the case's own
+REJECTED_DELTA_AIC, REJECTED_RTOL = 100.0, 1e-2
+
+
+def _rejected_rows(want) -> set:
+    table = (want.get("json_files", {}).get("fit.json", {}).get("selection") or {}).get("table") or []
+    return {i for i, r in enumerate(table) if (r.get("delta_aic") or 0) > REJECTED_DELTA_AIC}
+
+
+def _rejected_fit(diff: str, got, want) -> bool:
+    """True if ``diff`` is a number of a decisively rejected --select row, equal at REJECTED_RTOL."""
+    import re
+
+    rows = _rejected_rows(want)
+    m = re.match(r"(\S*?(?:selection\.table|ranking|selection\.csv\.rows)\[(\d+)\]\S*): (.*) != (.*)$", diff)
+    if not m or int(m.group(2)) not in rows:
+        return False
+    a, b = _num(m.group(3).strip("'")), _num(m.group(4).strip("'"))
+    return a is not None and b is not None and abs(a - b) <= REJECTED_RTOL * max(abs(a), abs(b))
+
+
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_contract(name, tmp_path):
     _inputs(tmp_path)
@@ -196,4 +220,5 @@ def test_contract(name, tmp_path):
     for f, c in want.get("csv", {}).items():
         assert rec["csv"][f]["header"] == c["header"], f"{f}: CSV header changed"
     diffs = _compare(rec, want, CASES[name][1])
+    diffs = [d for d in diffs if not _rejected_fit(d, rec, want)]
     assert not diffs, f"{name}: {len(diffs)} difference(s):\n" + "\n".join(diffs[:20])

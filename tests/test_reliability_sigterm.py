@@ -17,7 +17,7 @@ SRC = str(Path(__file__).resolve().parents[1] / "src")
 def _cells(path):
     rows = ["condition,cell_id,time_s,strain_energy_pJ"]
     for cond in ("a", "b"):
-        for cell in range(8):
+        for cell in range(80):  # ~10 s of fitting: the workers are still busy at the signal
             for i in range(40):
                 t = 10.0 * i - 100
                 rows.append(f"{cond},c{cell},{t},{0.3 + (0.2 * math.exp(-t / 100) if t > 0 else 0)!r}")
@@ -35,7 +35,7 @@ def test_sigterm_on_batch_with_two_workers_exits_cleanly(tmp_path):
     t0 = time.time()
     while not (out / ".optocell-manifest.json").exists() and p.poll() is None and time.time() - t0 < 60:
         time.sleep(0.05)
-    time.sleep(1.0)  # the workers are up and fitting
+    time.sleep(0.5)  # the workers are up and fitting
     assert p.poll() is None, p.communicate()
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=60)

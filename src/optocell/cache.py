@@ -137,6 +137,10 @@ def _entries(root: Path) -> list:
 # -- the cache root: marker file and per-cache secret ------------------------------------
 
 
+#: the temporary file :func:`_create_marker` writes before linking it as the marker
+_MARKER_TMP = re.compile(r"\.optocell-cache\.[A-Za-z0-9_]+\.tmp")
+
+
 def _foreign(root: Path) -> Optional[str]:
     """The first thing in ``root`` that no optocell cache wrote (None: all of it is a cache's)."""
     for d in sorted(os.scandir(root), key=lambda e: e.name):
@@ -144,6 +148,8 @@ def _foreign(root: Path) -> Optional[str]:
             continue
         if d.is_file(follow_symlinks=False) and _LEGACY.fullmatch(d.name):
             continue
+        if d.is_file(follow_symlinks=False) and _MARKER_TMP.fullmatch(d.name):
+            continue  # another process is making this folder a cache right now (_create_marker)
         if not (_KIND.fullmatch(d.name) and d.is_dir(follow_symlinks=False)):
             return d.name
         for f in os.scandir(d.path):
