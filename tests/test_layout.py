@@ -240,3 +240,13 @@ def test_package_inits_are_facades():
             if not ok:
                 bad.append(f"{rel}:{node.lineno}: {ast.unparse(node).splitlines()[0][:60]}")
     assert not bad, bad
+
+
+def test_no_function_over_60_lines():
+    """Issue 21: functions short enough to read at once (docstring included), everywhere in src/."""
+    long = []
+    for p in sorted(PKG.rglob("*.py")):
+        for node in ast.walk(ast.parse(p.read_text(encoding="utf-8"))):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and node.end_lineno - node.lineno >= 60:
+                long.append(f"{p.relative_to(PKG)}:{node.lineno} {node.name} ({node.end_lineno - node.lineno + 1} lines)")
+    assert not long, long

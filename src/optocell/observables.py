@@ -124,33 +124,37 @@ def total_force_modal_nN(Y: float, basis_q: np.ndarray, weights: np.ndarray, c: 
     >>> total_force_modal_nN(2.0, bq, np.array([0.5]), np.array([[3.0, 4.0]]))
     array([5.])
     """
-    from . import modalforce
-
-    c = np.asarray(c, dtype=float)
-    n = c.shape[0]
-    out = np.zeros(n)
-    info = {"method": "zero"}
-    if n and np.any(c):
-        new = np.ones(n, dtype=bool)
-        new[1:] = np.any(c[1:] != c[:-1], axis=1)
-        first = np.flatnonzero(new)
-        run = np.cumsum(new) - 1  # step → index of its distinct state
-        cu = c[first]
-        # SVD via the triangular factor (same singular values and right vectors, faster)
-        _, S, Wt = np.linalg.svd(np.linalg.qr(cu, mode="r"))
-        r = int(np.sum(S > 1e-14 * S[0]))
-        a = cu @ Wt[:r].T  # = U S, (n_distinct, r)
-        nq = weights.size
-        if r == 1:  # homogeneity: F(λ b) = |λ| F(b)
-            b = basis_q @ Wt[0]
-            vals = np.abs(a[:, 0]) * float(np.sqrt(b[:nq] ** 2 + b[nq:] ** 2) @ weights)
-            info = {"method": "rank-1"}
-        elif method == "exact":
-            vals = modalforce.exact_sum(a, np.ascontiguousarray(Wt[:r] @ basis_q.T), weights, chunk)
-            info = {"method": "exact"}
-        else:
-            vals, info = modalforce.certified_sum(a, Wt[:r], basis_q, weights, rtol, chunk)
-        out = Y * vals[run]
+    out, info = _modal_force(Y, basis_q, weights, np.asarray(c, dtype=float), chunk, rtol, method)
     if stats is not None:
         stats.update(info)
     return out
+
+
+def _modal_force(Y, basis_q, weights, c, chunk, rtol, method):
+    """``(F_tot per step, info)`` of :func:`total_force_modal_nN`: distinct states, SVD, then
+    rank-1, exact or certified series."""
+    from . import modalforce
+
+    n = c.shape[0]
+    if not (n and np.any(c)):
+        return np.zeros(n), {"method": "zero"}
+    new = np.ones(n, dtype=bool)
+    new[1:] = np.any(c[1:] != c[:-1], axis=1)
+    first = np.flatnonzero(new)
+    run = np.cumsum(new) - 1  # step → index of its distinct state
+    cu = c[first]
+    # SVD via the triangular factor (same singular values and right vectors, faster)
+    _, S, Wt = np.linalg.svd(np.linalg.qr(cu, mode="r"))
+    r = int(np.sum(S > 1e-14 * S[0]))
+    a = cu @ Wt[:r].T  # = U S, (n_distinct, r)
+    nq = weights.size
+    if r == 1:  # homogeneity: F(λ b) = |λ| F(b)
+        b = basis_q @ Wt[0]
+        vals = np.abs(a[:, 0]) * float(np.sqrt(b[:nq] ** 2 + b[nq:] ** 2) @ weights)
+        info = {"method": "rank-1"}
+    elif method == "exact":
+        vals = modalforce.exact_sum(a, np.ascontiguousarray(Wt[:r] @ basis_q.T), weights, chunk)
+        info = {"method": "exact"}
+    else:
+        vals, info = modalforce.certified_sum(a, Wt[:r], basis_q, weights, rtol, chunk)
+    return Y * vals[run], info

@@ -172,6 +172,26 @@ def simulate(*args, **kw) -> "TimeCourse":
         return _simulate(*args, **kw)
 
 
+def _reduced_outputs(system, rm, c, w_hist, modes, T, t, with_force, snapshot_every):
+    """``(U_s, F_tot or None, snapshots, info)`` of a modal trajectory ``c``."""
+    U = rm.energy_pJ(c, modes)
+    F = None
+    info = {"modes": modes.size, "reduced_residual_rtol": rm.rtol}
+    if with_force:  # how F_tot was summed: series (certified ≤ 1e-10 of max), exact, rank-1
+        _, wq = system.ops.adhesive_quadrature
+        fstats = {}
+        F = obs.total_force_modal_nN(system.Y, rm.quadrature_values(modes), wq, c, stats=fstats)
+        info["force_evaluation"] = fstats.get("method")
+        info["force_bound_relative"] = fstats.get("bound_rel", 0.0)
+    snaps = []
+    if snapshot_every:
+        Phi = rm.phi(modes)
+        for n in range(0, len(t), snapshot_every):
+            w_n = None if w_hist is None else Phi @ w_hist[n]
+            snaps.append((float(t[n]), Phi @ c[n], w_n, T[n]))
+    return U, F, snaps, info
+
+
 def _simulate(
     system: System,
     protocol: Protocol,
@@ -206,21 +226,7 @@ def _simulate(
             log.warning("reduced model not accurate enough here (%s); using full FE time stepping", exc)
             chosen = "full"
     if chosen == "reduced":
-        U = rm.energy_pJ(c, modes)
-        F = None
-        if with_force:
-            _, wq = system.ops.adhesive_quadrature
-            fstats = {}
-            F = obs.total_force_modal_nN(system.Y, rm.quadrature_values(modes), wq, c, stats=fstats)
-        if snapshot_every:
-            Phi = rm.phi(modes)
-            for n in range(0, len(t), snapshot_every):
-                w_n = None if w_hist is None else Phi @ w_hist[n]
-                snaps.append((float(t[n]), Phi @ c[n], w_n, T[n]))
-        info = {"modes": modes.size, "reduced_residual_rtol": rm.rtol}
-        if with_force:  # how F_tot was summed: series (certified ≤ 1e-10 of max), exact, rank-1
-            info["force_evaluation"] = fstats.get("method")
-            info["force_bound_relative"] = fstats.get("bound_rel", 0.0)
+        U, F, snaps, info = _reduced_outputs(system, rm, c, w_hist, modes, T, t, with_force, snapshot_every)
     else:
         from .resources import check_time_steps
 

@@ -173,6 +173,22 @@ def _main(argv: list, command) -> int:
     previous = _catch_sigterm()
     _show_progress(args)
     try:
+        return _run_command(args)
+    finally:
+        from ..io.atomic import release_all_outputs
+        from ..resources import set_progress
+
+        _restore_sigterm(previous)
+        set_progress(None)
+        release_all_outputs()
+        log_fields_as_flags(None)
+
+
+def _run_command(args) -> int:
+    """Run the parsed command: its exit status, every error as one line (1: input, 2: runtime)."""
+    from .options import table_command
+
+    try:
         from ..resources import allow_large
         from ..specs.conflicts import check_conflicts
 
@@ -207,15 +223,6 @@ def _main(argv: list, command) -> int:
             raise
         print(f"optocell {args.command}: runtime error: {type(exc).__name__}: {exc} (rerun with -v for the traceback)", file=sys.stderr)
         return 2
-    finally:
-        from ..io.atomic import release_all_outputs
-
-        _restore_sigterm(previous)
-        from ..resources import set_progress
-
-        set_progress(None)
-        release_all_outputs()
-        log_fields_as_flags(None)
 
 
 def _show_progress(args) -> None:

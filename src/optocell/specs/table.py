@@ -222,43 +222,52 @@ def _convert(o: Option, value, text: bool):
         if isinstance(value, bool):
             return value
         raise _type_error(o, value)
-    if t in ("float", "int"):
-        if isinstance(value, str) and not text:
-            raise _type_error(o, value)
-        try:
-            v = float(value)
-        except (TypeError, ValueError):
-            raise _type_error(o, value) from None
-        if t == "int" and math.isfinite(v) and v != int(v):
-            raise _type_error(o, value)
-        return v
-    if t == "lp":
-        if isinstance(value, str) and value.strip().lower() == "series":
-            return "series"
-        if isinstance(value, str) and not text:
-            raise _type_error(o, value)
-        try:
-            return float(value)
-        except (TypeError, ValueError):
-            raise _type_error(o, value) from None
+    if t in ("float", "int", "lp"):
+        return _number(o, value, text)
     if t == "motor":
         return motor_value(value, o.name)
-    if t == "list":  # a repeated flag gives a list, TOML a list, a command line also "a,b"
-        items = [value] if isinstance(value, str) else value
-        if not isinstance(items, (list, tuple)) or not all(isinstance(i, str) for i in items):
-            raise _type_error(o, value)
-        out = tuple(x.strip() for i in items for x in i.split(",") if x.strip())
-        bad = [x for x in out if o.choices and x not in o.choices]
-        if bad or not out:
-            if o.choices:
-                raise InputError(f"{o.name}: must be one or more of {', '.join(o.choices)} (the flag repeated or "
-                                 f"comma-separated), got {value!r}")
-            raise InputError(f"{o.name}: expects {TYPES[t]}, got {value!r}")
-        return out
+    if t == "list":
+        return _list_value(o, value)
     if t == "xy":
         return xy_value(value, o.name, o.choices or ())
     if not isinstance(value, str):
         raise _type_error(o, value)
+    return _named_value(o, value)
+
+
+def _number(o: Option, value, text: bool):
+    """A float/int row's value, or an l_p row's (a number or ``series``)."""
+    if o.type == "lp" and isinstance(value, str) and value.strip().lower() == "series":
+        return "series"
+    if isinstance(value, str) and not text:
+        raise _type_error(o, value)
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise _type_error(o, value) from None
+    if o.type == "int" and math.isfinite(v) and v != int(v):
+        raise _type_error(o, value)
+    return v
+
+
+def _list_value(o: Option, value) -> tuple:
+    """A list row's value: a repeated flag gives a list, TOML a list, a command line also "a,b"."""
+    items = [value] if isinstance(value, str) else value
+    if not isinstance(items, (list, tuple)) or not all(isinstance(i, str) for i in items):
+        raise _type_error(o, value)
+    out = tuple(x.strip() for i in items for x in i.split(",") if x.strip())
+    bad = [x for x in out if o.choices and x not in o.choices]
+    if bad or not out:
+        if o.choices:
+            raise InputError(f"{o.name}: must be one or more of {', '.join(o.choices)} (the flag repeated or "
+                             f"comma-separated), got {value!r}")
+        raise InputError(f"{o.name}: expects {TYPES[o.type]}, got {value!r}")
+    return out
+
+
+def _named_value(o: Option, value: str):
+    """A text row's value: laws, profiles, presets and patterns by their canonical names."""
+    t = o.type
     if t == "law":
         from ..laws import canonical_law
 
