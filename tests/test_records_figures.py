@@ -20,13 +20,14 @@ def drawn(monkeypatch):
     """Every figure the commands render: ``[(figure, texts outside the canvas)]``."""
     monkeypatch.setenv("OPTOCELL_FIGURE_PROCESS", "0")
     seen = []
-    original = common.keep_text_inside
+    original = common._render  # the one renderer of png_bytes and save
 
-    def keep(fig):
-        original(fig)
+    def render(fig_or_axes, target, **kw):
+        original(fig_or_axes, target, **kw)
+        fig = common.figure_of(fig_or_axes)
         seen.append((fig, [t.get_text() for t, _ in common.texts_outside(fig)]))
 
-    monkeypatch.setattr(common, "keep_text_inside", keep)
+    monkeypatch.setattr(common, "_render", render)
     return seen
 
 
@@ -128,3 +129,24 @@ def test_time_axis_and_noise_band(tmp_path, capsys, drawn):
     assert main(["simulate", "--mesh-size", "3", "--t-end", "100", "--dt", "2", "--time-axis", "s",
                  "--out", str(tmp_path / "s")]) == 0
     assert drawn[-1][0].axes[1].get_xlabel() == "time [s]"
+
+
+def test_a_png_is_drawn_once_with_savefigs_bytes_and_the_text_check_still_applies(tmp_path):
+    """plot.common._render draws a plain PNG once (the text check on that draw) and writes the
+    bytes savefig writes; a title that leaves the canvas still goes through keep_text_inside."""
+    import io
+
+    from optocell.plot.common import DPI, new_figure, png_bytes, save, texts_outside
+
+    fig, ax = new_figure()
+    ax.plot([0, 1], [0, 2])
+    ax.set_title("U_s [pJ]")
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=DPI)
+    assert png_bytes(fig) == buf.getvalue()
+    assert save(fig, tmp_path / "a.png").read_bytes() == buf.getvalue()
+    wide, ax = new_figure(figsize=(2.0, 1.5))
+    ax.set_title("a title far wider than this small figure can hold on one line [s]", fontsize=12)
+    assert texts_outside(wide)
+    png_bytes(wide)  # kept inside: wrapped / shrunk / enlarged
+    assert not texts_outside(wide)

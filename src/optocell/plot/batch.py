@@ -263,7 +263,7 @@ def plot_contact_sheet(rows, axes=None, ncols: int = 4, max_cells: int = CELLS_P
         if r.get("status") != "ok" or not curve:
             ax.text(0.5, 0.5, "failed\n" + str(r.get("reason", ""))[:60], ha="center", va="center", fontsize=fs,
                     transform=ax.transAxes, wrap=True)
-            ax.set_title(title, fontsize=fs, color="tab:red")
+            ax.set_title(title, fontsize=fs, color="tab:red", y=1.0)
             ax.set_xticks([])
             ax.set_yticks([])
             continue

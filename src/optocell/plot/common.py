@@ -81,13 +81,15 @@ def time_axis(kind: str = "s", pa_time_s: float = 0.0):
 MIN_FONT_PT = 7.0
 
 
-def texts_outside(fig, tol_px: float = 0.5) -> list:
+def texts_outside(fig, tol_px: float = 0.5, drawn_already: bool = False) -> list:
     """The visible, non-empty text artists of ``fig`` whose drawn extent leaves the canvas
-    (``[(text, extent)]``; the figure is drawn first)."""
+    (``[(text, extent)]``; the figure is laid out first unless ``drawn_already``: its canvas
+    was just drawn, at the size and DPI it is checked at)."""
     from matplotlib.text import Text
 
     _ensure_canvas(fig)
-    fig.draw_without_rendering()  # layout and text extents, no pixels (a fraction of a full draw)
+    if not drawn_already:
+        fig.draw_without_rendering()  # layout and text extents, no pixels (a fraction of a full draw)
     r = fig.canvas.get_renderer()
     W, H = fig.canvas.get_width_height()
     ticks, drawn = set(), set()  # tick labels: only those of the ticks an axis draws
@@ -161,8 +163,38 @@ def _render(fig_or_axes, target, **savefig_kw) -> None:
     (:func:`keep_text_inside`), :data:`DPI`; ``target`` is a file name or a binary buffer."""
     fig = figure_of(fig_or_axes)
     _ensure_canvas(fig)
+    if _png_drawn_once(fig, target, savefig_kw):
+        return
     keep_text_inside(fig)
     fig.savefig(target, dpi=DPI, **savefig_kw)
+
+
+def _png_drawn_once(fig, target, savefig_kw) -> bool:
+    """A plain PNG drawn once: the Agg canvas drawn at :data:`DPI`, its texts checked on that
+    draw, and the same pixels written as ``savefig`` would write them (``matplotlib.image.imsave``
+    with its metadata: the same bytes), instead of a layout pass for the check and a second
+    draw for the file (about a third of a figure's time). False (nothing written) when a text
+    leaves the canvas (then :func:`keep_text_inside` and ``savefig``) or the target is not a
+    plain PNG."""
+    from pathlib import PurePath
+
+    import matplotlib.image as mimage
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fmt = savefig_kw.get("format") or (PurePath(target).suffix.lstrip(".").lower()
+                                       if isinstance(target, (str, PurePath)) else None)
+    if fmt != "png" or set(savefig_kw) - {"format"} or not isinstance(fig.canvas, FigureCanvasAgg):
+        return False
+    dpi0 = fig.dpi
+    fig.set_dpi(DPI)
+    try:
+        fig.canvas.draw()
+        if texts_outside(fig, drawn_already=True):
+            return False
+        mimage.imsave(target, fig.canvas.buffer_rgba(), format="png", origin="upper", dpi=DPI)
+        return True
+    finally:
+        fig.set_dpi(dpi0)
 
 
 def png_bytes(fig_or_axes, **savefig_kw) -> bytes:

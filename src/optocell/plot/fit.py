@@ -175,7 +175,8 @@ def plot_cell_panel(time_s, data_pJ, model_pJ, ax=None, title: str = "", bad: bo
         ax.plot(t, model_pJ, "-", lw=1.2, color="tab:red")
     if pa_time_s is not None:
         ax.axvline(tx(pa_time_s), color="0.6", ls=":", lw=0.8)
-    ax.set_title(title, fontsize=fontsize, color="tab:red" if bad else "black")
+    # y=1: the place matplotlib would find (no top ticks), without its per-axes layout search
+    ax.set_title(title, fontsize=fontsize, color="tab:red" if bad else "black", y=1.0)
     ax.set_xlabel(tlabel, fontsize=fontsize, labelpad=1)
     ax.set_ylabel("U_s [pJ]", fontsize=fontsize, labelpad=1)
     ax.tick_params(labelsize=fontsize)
