@@ -108,6 +108,13 @@ def test_contact_sheet_readable_and_paged(tmp_path, capsys, drawn):
     written = write_cell_outputs(tmp_path, cells, {r["cell_id"]: r for r in rows})
     assert {p.name for p in written} >= {"contact_sheet.png", "contact_sheet_2.png"}
     assert not (tmp_path / "contact_sheet_3.png").exists()
+    # the pages drawn on the batch's worker processes are the same bytes as drawn here
+    from optocell.batch.engine import LocalEngine
+
+    par = tmp_path / "par"
+    write_cell_outputs(par, cells, {r["cell_id"]: r for r in rows}, engine=LocalEngine(2))
+    for name in ("contact_sheet.png", "contact_sheet_2.png"):
+        assert (par / name).read_bytes() == (tmp_path / name).read_bytes(), name
 
 
 def test_time_axis_and_noise_band(tmp_path, capsys, drawn):

@@ -98,7 +98,7 @@ def run_batch(source, out, base_options: Optional[dict] = None, conditions_map: 
                     "of cells.csv", n_warn, len(rows))
     res = BatchResult(out, rows, len(todo), len(reused), 0.0, engine.describe())
     res.written = write_tables(out, rows, options, plot=plot)
-    res.written += write_cell_outputs(out, cells, results, plot=plot, time_axis=time_axis)
+    res.written += write_cell_outputs(out, cells, results, plot=plot, time_axis=time_axis, engine=engine)
     res.wall_s = time.perf_counter() - t_start
     res.written.append(write_json(out / "batch.json", _batch_record(res, source, condition, options)))
     return res

@@ -10,7 +10,7 @@ from typing import Optional
 from .task import PARAMETERS, STATISTICS
 
 __all__ = ["CELL_COLUMNS", "EXTRA_COLUMNS", "cell_columns", "condition_columns", "write_tables", "write_cell_outputs",
-           "read_cells_csv"]
+           "sheet_page_task", "read_cells_csv"]
 
 #: leading columns of cells.csv, in order
 CELL_COLUMNS = (("cell_id", "condition") + PARAMETERS + tuple(f"{p}_stderr" for p in PARAMETERS) + STATISTICS
@@ -97,16 +97,18 @@ def write_tables(out: Path, rows: list, options: Optional[dict] = None, plot: bo
     return written
 
 
-def write_cell_outputs(out: Path, cells: list, results: dict, plot: bool = True, time_axis: str = "s") -> list:
+def write_cell_outputs(out: Path, cells: list, results: dict, plot: bool = True, time_axis: str = "s",
+                       engine=None) -> list:
     """Per-cell model curves ``curves/<cell>.csv`` (time_s, strain_energy_pJ,
     model_strain_energy_pJ, residual_pJ), ``contact_sheet.png`` (one data-vs-fit panel per cell;
     24 a page, further pages ``contact_sheet_2.png`` ...; ``time_axis`` s, min or pa)
     and, when the cells carry a ranking (``--select``), ``selection_<condition>.csv`` (the
-    combinations ranked per condition, :func:`optocell.fit.selection.rank_per_condition`)."""
+    combinations ranked per condition, :func:`optocell.fit.selection.rank_per_condition`).
+    The contact-sheet pages are drawn on ``engine`` (the batch's workers; default serial): a
+    1000-cell batch has 42 pages of about a second each."""
     import numpy as np
 
     from ..fit.selection import rank_per_condition
-    from ..io.atomic import write_bytes
     from ..io.jsoncsv import write_csv
     from .celldata import safe_name
 
@@ -125,16 +127,34 @@ def write_cell_outputs(out: Path, cells: list, results: dict, plot: bool = True,
         cols = {k: [t[k] for t in table] for k in (table[0] if table else ())}
         written.append(write_csv(out / f"selection_{safe_name(str(cond))}.csv", cols))
     if plot and rows:
-        from ..plot.batch import contact_sheet_pages, plot_contact_sheet
-        from ..plot.common import png_bytes
-
-        pages = contact_sheet_pages(rows)  # 24 cells a page: contact_sheet.png, contact_sheet_2.png, ...
-        for k, page in enumerate(pages, 1):
-            name = "contact_sheet.png" if k == 1 else f"contact_sheet_{k}.png"
-            label = f"page {k} of {len(pages)}" if len(pages) > 1 else ""
-            written.append(write_bytes(out / name, png_bytes(plot_contact_sheet(page, time_axis=time_axis,
-                                                                                page=label))))
+        written += _contact_sheets(out, rows, time_axis, engine)
     return written
+
+
+def _contact_sheets(out: Path, rows: list, time_axis: str, engine) -> list:
+    """contact_sheet.png, contact_sheet_2.png, ...: 24 cells a page, drawn on ``engine``."""
+    from ..io.atomic import write_bytes
+    from ..plot.batch import contact_sheet_pages
+    from .engine import SerialEngine, TaskError, run_tasks
+
+    pages = contact_sheet_pages(rows)
+    tasks = [{"rows": page, "time_axis": time_axis, "label": f"page {k} of {len(pages)}" if len(pages) > 1 else ""}
+             for k, page in enumerate(pages, 1)]
+    written = []
+    for k, res in enumerate(run_tasks(sheet_page_task, tasks, engine or SerialEngine()), 1):
+        if isinstance(res, TaskError):
+            raise RuntimeError(f"contact sheet page {k}: {res.reason}")
+        written.append(write_bytes(out / ("contact_sheet.png" if k == 1 else f"contact_sheet_{k}.png"), res["png"]))
+    return written
+
+
+def sheet_page_task(task: dict) -> dict:
+    """One contact-sheet page drawn (in a batch worker): ``{"rows", "time_axis", "label"}`` →
+    ``{"png": bytes}``."""
+    from ..plot.batch import plot_contact_sheet
+    from ..plot.common import png_bytes
+
+    return {"png": png_bytes(plot_contact_sheet(task["rows"], time_axis=task["time_axis"], page=task["label"]))}
 
 
 def read_cells_csv(path) -> list:
