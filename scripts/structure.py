@@ -21,16 +21,16 @@ RANK = {"cli": 9, "reproduce": 8, "batch": 7, "maps": 6, "analysis": 5, "specs":
         "plot": 3, "io": 2, "core": 0}
 
 
-def _module_of(rel: str) -> str:
+def module_of(rel: str) -> str:
     return rel[:-3].replace("/", ".").removesuffix(".__init__")
 
 
 def graph(pkg: Path) -> dict[str, set[str]]:
     files = {p.relative_to(pkg).as_posix() for p in pkg.rglob("*.py")}
-    by_module = {_module_of(f): f for f in files}
+    by_module = {module_of(f): f for f in files}
     out = {}
     for f in files:
-        here = _module_of(f).split(".")
+        here = module_of(f).split(".")
         package = here if f.endswith("__init__.py") else here[:-1]
         deps = set()
         for node in ast.walk(ast.parse((pkg / f).read_text(encoding="utf-8"))):

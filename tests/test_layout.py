@@ -10,36 +10,24 @@ PKG = Path(__file__).resolve().parents[1] / "src" / "optocell"
 WORKFLOW = ("specs", "io", "fit", "batch", "plot", "cli", "analysis", "reproduce", "maps")
 
 
+def _structure():
+    """``scripts/structure.py`` (the structure counts of the issue-21 note): one import graph for both."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("structure", PKG.parents[1] / "scripts" / "structure.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
 def _module_of(rel: str) -> str:
-    return rel[:-3].replace("/", ".").removesuffix(".__init__")
+    return _structure().module_of(rel)
 
 
 def _graph() -> dict:
-    """``{file: {files it imports}}`` over src/optocell, paths relative to the package."""
-    files = {p.relative_to(PKG).as_posix() for p in PKG.rglob("*.py")}
-    by_module = {_module_of(f): f for f in files}
-    graph = {}
-    for f in files:
-        here = _module_of(f).split(".")
-        package = here if f.endswith("__init__.py") else here[:-1]
-        deps = set()
-        for node in ast.walk(ast.parse((PKG / f).read_text(encoding="utf-8"))):
-            if isinstance(node, ast.ImportFrom) and node.level:
-                base = package[: len(package) - node.level + 1]
-                mod = ".".join(base + ([node.module] if node.module else []))
-                # ``from . import table``: the module table, not the package's __init__
-                targets = ([mod] if node.module else []) + [f"{mod}.{a.name}" for a in node.names]
-            elif isinstance(node, ast.ImportFrom) and (node.module or "").startswith("optocell"):
-                mod = node.module.removeprefix("optocell").lstrip(".")
-                targets = [mod] + [f"{mod}.{a.name}" for a in node.names]
-            else:
-                continue
-            for t in targets:
-                t = t.strip(".")
-                if t in by_module and by_module[t] != f:
-                    deps.add(by_module[t])
-        graph[f] = deps
-    return graph
+    """``{file: {files it imports}}`` over src/optocell, paths relative to the package (lazy
+    imports included)."""
+    return _structure().graph(PKG)
 
 
 def _area(f: str) -> str:
