@@ -111,8 +111,10 @@ def test_contact_sheet_readable_and_paged(tmp_path, capsys, drawn):
     # the pages drawn on the batch's worker processes are the same bytes as drawn here
     from optocell.batch.engine import LocalEngine
 
-    par = tmp_path / "par"
-    write_cell_outputs(par, cells, {r["cell_id"]: r for r in rows}, engine=LocalEngine(2))
+    par, ticks = tmp_path / "par", []
+    write_cell_outputs(par, cells, {r["cell_id"]: r for r in rows}, engine=LocalEngine(2),
+                       page_progress=lambda done, total: ticks.append((done, total)))
+    assert ticks == [(0, 2), (1, 2), (2, 2)]  # the page bar of `optocell batch`
     for name in ("contact_sheet.png", "contact_sheet_2.png"):
         assert (par / name).read_bytes() == (tmp_path / name).read_bytes(), name
 

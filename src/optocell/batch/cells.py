@@ -69,13 +69,14 @@ class BatchResult:
 def run_batch(source, out, base_options: Optional[dict] = None, conditions_map: Optional[dict] = None,
               engine=None, condition: Optional[str] = None, retry_failed: bool = False,
               progress: Optional[Callable[[int, int], None]] = None, plot: bool = True,
-              time_axis: str = "s") -> BatchResult:
+              time_axis: str = "s", page_progress: Optional[Callable[[int, int], None]] = None) -> BatchResult:
     """Fit every cell of ``source`` into the folder ``out`` (see the module docstring).
 
     ``base_options``: the ``optocell fit`` options by name or key with unit (see
     :func:`optocell.batch.conditions.resolve_options`); ``conditions_map``: ``{condition: {key: value}}`` (see :func:`check_conditions`);
     ``engine``: an :class:`~optocell.batch.engine.Engine` (default serial); ``progress(done,
-    total)`` is called after every fitted cell. Everything is validated before anything is
+    total)`` is called after every fitted cell, ``page_progress(done, total)`` after every
+    contact-sheet page. Everything is validated before anything is
     written; a cell that fails is recorded and the batch goes on.
     """
     from ..io.jsoncsv import write_json
@@ -98,7 +99,8 @@ def run_batch(source, out, base_options: Optional[dict] = None, conditions_map: 
                     "of cells.csv", n_warn, len(rows))
     res = BatchResult(out, rows, len(todo), len(reused), 0.0, engine.describe())
     res.written = write_tables(out, rows, options, plot=plot)
-    res.written += write_cell_outputs(out, cells, results, plot=plot, time_axis=time_axis, engine=engine)
+    res.written += write_cell_outputs(out, cells, results, plot=plot, time_axis=time_axis, engine=engine,
+                                      page_progress=page_progress)
     res.wall_s = time.perf_counter() - t_start
     res.written.append(write_json(out / "batch.json", _batch_record(res, source, condition, options)))
     return res

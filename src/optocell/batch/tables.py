@@ -98,14 +98,15 @@ def write_tables(out: Path, rows: list, options: Optional[dict] = None, plot: bo
 
 
 def write_cell_outputs(out: Path, cells: list, results: dict, plot: bool = True, time_axis: str = "s",
-                       engine=None) -> list:
+                       engine=None, page_progress=None) -> list:
     """Per-cell model curves ``curves/<cell>.csv`` (time_s, strain_energy_pJ,
     model_strain_energy_pJ, residual_pJ), ``contact_sheet.png`` (one data-vs-fit panel per cell;
     24 a page, further pages ``contact_sheet_2.png`` ...; ``time_axis`` s, min or pa)
     and, when the cells carry a ranking (``--select``), ``selection_<condition>.csv`` (the
     combinations ranked per condition, :func:`optocell.fit.selection.rank_per_condition`).
     The contact-sheet pages are drawn on ``engine`` (the batch's workers; default serial): a
-    1000-cell batch has 42 pages of about a second each."""
+    1000-cell batch has 42 pages of about a second each; ``page_progress(done, total)`` is called
+    as they finish."""
     import numpy as np
 
     from ..fit.selection import rank_per_condition
@@ -127,11 +128,11 @@ def write_cell_outputs(out: Path, cells: list, results: dict, plot: bool = True,
         cols = {k: [t[k] for t in table] for k in (table[0] if table else ())}
         written.append(write_csv(out / f"selection_{safe_name(str(cond))}.csv", cols))
     if plot and rows:
-        written += _contact_sheets(out, rows, time_axis, engine)
+        written += _contact_sheets(out, rows, time_axis, engine, page_progress)
     return written
 
 
-def _contact_sheets(out: Path, rows: list, time_axis: str, engine) -> list:
+def _contact_sheets(out: Path, rows: list, time_axis: str, engine, page_progress=None) -> list:
     """contact_sheet.png, contact_sheet_2.png, ...: 24 cells a page, drawn on ``engine``."""
     from ..io.atomic import write_bytes
     from ..plot.batch import contact_sheet_pages
@@ -140,8 +141,17 @@ def _contact_sheets(out: Path, rows: list, time_axis: str, engine) -> list:
     pages = contact_sheet_pages(rows)
     tasks = [{"rows": page, "time_axis": time_axis, "label": f"page {k} of {len(pages)}" if len(pages) > 1 else ""}
              for k, page in enumerate(pages, 1)]
+    done = [0]
+
+    def finished(i, res):
+        done[0] += 1
+        if page_progress is not None:
+            page_progress(done[0], len(tasks))
+
+    if page_progress is not None:
+        page_progress(0, len(tasks))
     written = []
-    for k, res in enumerate(run_tasks(sheet_page_task, tasks, engine or SerialEngine()), 1):
+    for k, res in enumerate(run_tasks(sheet_page_task, tasks, engine or SerialEngine(), on_result=finished), 1):
         if isinstance(res, TaskError):
             raise RuntimeError(f"contact sheet page {k}: {res.reason}")
         written.append(write_bytes(out / ("contact_sheet.png" if k == 1 else f"contact_sheet_{k}.png"), res["png"]))

@@ -85,6 +85,7 @@ def run(args) -> int:
     check_scheduler(spec.engine.scheduler)
     cond_map = read_conditions(spec.fit.conditions) if spec.fit.conditions else None
     progress = Progress("cell", enabled=not (spec.output.no_progress or spec.output.json))
+    pages = Progress("page", enabled=progress.enabled, desc="contact sheet")  # 42 pages for 1000 cells
     from ..io.outdir import resumable_dir
 
     try:
@@ -94,10 +95,11 @@ def run(args) -> int:
                 res = run_batch(args.cells, out, base_options(spec), conditions_map=cond_map, engine=engine,
                                 condition=spec.fit.condition, retry_failed=bool(spec.fit.retry_failed),
                                 progress=progress, plot=not spec.output.no_plot,
-                                time_axis=spec.output.time_axis or "s")
+                                time_axis=spec.output.time_axis or "s", page_progress=pages)
             folder.keep(batch_files(out, res))
     finally:
         progress.close()
+        pages.close()
     if spec.output.json:
         print_json(res.summary())
         return _all_failed(res)
